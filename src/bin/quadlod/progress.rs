@@ -1,0 +1,29 @@
+//! Progress bars for long-running commands (the library itself stays silent and takes a
+//! callback).
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use std::io::IsTerminal;
+
+/// Settings shared by all subcommands.
+#[derive(Debug, Clone, Copy)]
+pub struct Ctx {
+    /// No progress bars.
+    pub quiet: bool,
+}
+
+impl Ctx {
+    /// A progress bar of `len` steps labelled `what`; hidden when quiet or not on a terminal.
+    pub fn bar(&self, len: u64, what: &str) -> ProgressBar {
+        let pb = ProgressBar::new(len);
+        if self.quiet || !std::io::stderr().is_terminal() {
+            pb.set_draw_target(ProgressDrawTarget::hidden());
+        }
+        pb.set_style(
+            ProgressStyle::with_template("{msg:>14} [{bar:40}] {pos}/{len} ({eta})")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        pb.set_message(what.to_string());
+        pb
+    }
+}
