@@ -107,7 +107,12 @@ pub(crate) fn build<const N: usize>(corners: &[u32], vertex_count: usize) -> Res
             });
         }
         if same.len() == 2 {
-            return Err(MeshError::InconsistentOrientation { a, b, face_a: same[0] / N as u32, face_b: same[1] / N as u32 });
+            return Err(MeshError::InconsistentOrientation {
+                a,
+                b,
+                face_a: same[0] / N as u32,
+                face_b: same[1] / N as u32,
+            });
         }
         if let [t] = opposite {
             twin[h as usize] = *t;

@@ -46,7 +46,11 @@ impl<const N: usize> NGonMesh<N> {
     /// multiple of `N`.
     pub fn from_corners(positions: Vec<DVec3>, corners: Vec<u32>) -> Result<Self, MeshError> {
         if corners.len() % N != 0 {
-            return Err(MeshError::WrongArity { face: (corners.len() / N) as u32, arity: corners.len() % N, expected: N });
+            return Err(MeshError::WrongArity {
+                face: (corners.len() / N) as u32,
+                arity: corners.len() % N,
+                expected: N,
+            });
         }
         if corners.is_empty() || positions.is_empty() {
             return Err(MeshError::Empty { vertices: positions.len(), faces: corners.len() / N });
@@ -339,7 +343,10 @@ impl<const N: usize> NGonMesh<N> {
                 return Err(MeshError::IsolatedVertex { vertex: v as u32 });
             }
             let border = k.vert_he[v] != INVALID && k.twin[k.vert_he[v] as usize] == INVALID;
-            if h as usize >= self.corners.len() || self.corners[h as usize] != v as u32 || (border && self.twin[h as usize] != INVALID) {
+            if h as usize >= self.corners.len()
+                || self.corners[h as usize] != v as u32
+                || (border && self.twin[h as usize] != INVALID)
+            {
                 return Err(MeshError::BadVertexHalfedge { vertex: v as u32, halfedge: h });
             }
         }
