@@ -7,5 +7,7 @@
 #![deny(unsafe_code)]
 
 pub mod mesh;
+pub mod oplog;
+pub mod simplify;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};

@@ -1,0 +1,385 @@
+//! The simplifier's working mesh: a quad half-edge structure with **stable slots**.
+//!
+//! Face `f` owns half-edges `4f..4f+4` as in [`QuadMesh`]; half-edge `h` leaves `hv[h]`.
+//! Unlike `QuadMesh`, elements are never moved: a removed face keeps its slot with origins set
+//! to [`INVALID`], a removed vertex has `vhe == INVALID`. Stable slots mean that vertex and
+//! face ids stay the ids of the input mesh `M0` for the whole run, so heap entries and log
+//! records never need renaming (the alternative, swap-remove, renames the last element on
+//! every removal and would force every record and heap entry that mentions it to be fixed up).
+//! [`WorkMesh::to_quad_mesh`] compacts the live elements at the end.
+
+use crate::mesh::{MeshError, QuadMesh, INVALID};
+use glam::DVec3;
+
+/// Next half-edge in the same quad.
+#[inline]
+pub(crate) const fn next(h: u32) -> u32 {
+    (h & !3) | ((h + 1) & 3)
+}
+
+/// Previous half-edge in the same quad.
+#[inline]
+pub(crate) const fn prev(h: u32) -> u32 {
+    (h & !3) | ((h + 3) & 3)
+}
+
+/// Half-edge `i` steps after `h` in the same quad.
+#[inline]
+pub(crate) const fn step(h: u32, i: u32) -> u32 {
+    (h & !3) | ((h + i) & 3)
+}
+
+/// The quad of half-edge `h`.
+#[inline]
+pub(crate) const fn face_of(h: u32) -> u32 {
+    h >> 2
+}
+
+/// Working quad mesh with stable slots (see the module docs).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct WorkMesh {
+    /// Vertex positions (meaningless for dead vertices).
+    pub pos: Vec<DVec3>,
+    /// Origin vertex of each half-edge; `INVALID` for half-edges of dead faces.
+    pub(crate) hv: Vec<u32>,
+    /// Twin of each half-edge; `INVALID` on the border (and for dead faces).
+    pub(crate) twin: Vec<u32>,
+    /// One outgoing half-edge per vertex, the border one for border vertices; `INVALID` when
+    /// the vertex is dead.
+    pub(crate) vhe: Vec<u32>,
+    live_faces: usize,
+    live_verts: usize,
+}
+
+impl WorkMesh {
+    /// Copies a checked quad mesh.
+    pub fn from_quad_mesh(m: &QuadMesh) -> Self {
+        let twin = (0..m.halfedge_count() as u32).map(|h| m.twin(h).unwrap_or(INVALID)).collect();
+        WorkMesh {
+            pos: m.positions().to_vec(),
+            hv: m.corners().to_vec(),
+            twin,
+            vhe: (0..m.vertex_count() as u32).map(|v| m.vertex_halfedge(v)).collect(),
+            live_faces: m.quad_count(),
+            live_verts: m.vertex_count(),
+        }
+    }
+
+    /// Live quads.
+    pub fn quad_count(&self) -> usize {
+        self.live_faces
+    }
+
+    /// Live vertices.
+    pub fn vertex_count(&self) -> usize {
+        self.live_verts
+    }
+
+    /// Number of face slots (live or dead).
+    pub fn face_slots(&self) -> usize {
+        self.hv.len() / 4
+    }
+
+    /// Number of vertex slots (live or dead).
+    pub fn vertex_slots(&self) -> usize {
+        self.vhe.len()
+    }
+
+    #[inline]
+    pub fn face_alive(&self, f: u32) -> bool {
+        self.hv[4 * f as usize] != INVALID
+    }
+
+    #[inline]
+    pub fn vertex_alive(&self, v: u32) -> bool {
+        self.vhe[v as usize] != INVALID
+    }
+
+    #[inline]
+    pub fn origin(&self, h: u32) -> u32 {
+        self.hv[h as usize]
+    }
+
+    #[inline]
+    pub fn dest(&self, h: u32) -> u32 {
+        self.hv[next(h) as usize]
+    }
+
+    #[inline]
+    pub fn twin(&self, h: u32) -> u32 {
+        self.twin[h as usize]
+    }
+
+    /// Corners of quad `f` (for a dead face, four `INVALID`).
+    #[inline]
+    pub fn quad(&self, f: u32) -> [u32; 4] {
+        let b = 4 * f as usize;
+        [self.hv[b], self.hv[b + 1], self.hv[b + 2], self.hv[b + 3]]
+    }
+
+    #[inline]
+    pub fn is_border_he(&self, h: u32) -> bool {
+        self.twin[h as usize] == INVALID
+    }
+
+    #[inline]
+    pub fn is_border_vertex(&self, v: u32) -> bool {
+        self.is_border_he(self.vhe[v as usize])
+    }
+
+    /// Outgoing half-edges of `v`, counter-clockwise from `vhe[v]`.
+    #[inline]
+    pub fn outgoing(&self, v: u32) -> Fan<'_> {
+        let first = self.vhe[v as usize];
+        Fan { m: self, first, cur: first, guard: 0 }
+    }
+
+    /// Number of edges at `v`.
+    pub fn valence(&self, v: u32) -> usize {
+        self.outgoing(v).count() + usize::from(self.is_border_vertex(v))
+    }
+
+    /// Edge neighbours of `v` (counter-clockwise), appended to `out`.
+    pub fn neighbors_into(&self, v: u32, out: &mut Vec<u32>) {
+        let mut last = INVALID;
+        for h in self.outgoing(v) {
+            out.push(self.dest(h));
+            last = h;
+        }
+        if self.is_border_vertex(v) && last != INVALID {
+            out.push(self.origin(prev(last)));
+        }
+    }
+
+    /// True if `a` and `b` are joined by an edge.
+    pub fn adjacent(&self, a: u32, b: u32) -> bool {
+        let mut last = INVALID;
+        for h in self.outgoing(a) {
+            if self.dest(h) == b {
+                return true;
+            }
+            last = h;
+        }
+        self.is_border_vertex(a) && last != INVALID && self.origin(prev(last)) == b
+    }
+
+    /// Links two half-edges as twins (either may be `INVALID`, which makes the other a border
+    /// half-edge).
+    #[inline]
+    pub(crate) fn link(&mut self, a: u32, b: u32) {
+        if a != INVALID {
+            self.twin[a as usize] = b;
+        }
+        if b != INVALID {
+            self.twin[b as usize] = a;
+        }
+    }
+
+    /// Re-establishes `vhe[v]` from a known outgoing half-edge `h` of `v`: rotates clockwise
+    /// to the border half-edge if there is one.
+    pub(crate) fn set_vertex_he(&mut self, v: u32, h: u32) {
+        debug_assert_eq!(self.hv[h as usize], v);
+        let mut g = h;
+        // A fan cannot be longer than the number of half-edges; the guard only protects
+        // against a corrupted structure in debug builds.
+        for _ in 0..self.hv.len() {
+            let t = self.twin[g as usize];
+            if t == INVALID {
+                break;
+            }
+            g = next(t);
+            if g == h {
+                break;
+            }
+        }
+        self.vhe[v as usize] = g;
+    }
+
+    /// Marks face `f` dead.
+    pub(crate) fn kill_face(&mut self, f: u32) {
+        for h in 4 * f..4 * f + 4 {
+            self.hv[h as usize] = INVALID;
+            self.twin[h as usize] = INVALID;
+        }
+        self.live_faces -= 1;
+    }
+
+    /// Marks vertex `v` dead.
+    pub(crate) fn kill_vertex(&mut self, v: u32) {
+        self.vhe[v as usize] = INVALID;
+        self.live_verts -= 1;
+    }
+
+    /// Compacts live elements into a [`QuadMesh`]; returns it and, for each output vertex,
+    /// its slot here. Vertex and face order follow slot order.
+    ///
+    /// # Errors
+    /// Only if the working mesh is broken (a bug), as the `QuadMesh` constructor checks.
+    pub fn to_quad_mesh(&self) -> Result<(QuadMesh, Vec<u32>), MeshError> {
+        let mut map = vec![INVALID; self.vhe.len()];
+        let mut slots = Vec::with_capacity(self.live_verts);
+        for v in 0..self.vhe.len() {
+            if self.vhe[v] != INVALID {
+                map[v] = slots.len() as u32;
+                slots.push(v as u32);
+            }
+        }
+        let positions = slots.iter().map(|&v| self.pos[v as usize]).collect();
+        let mut corners = Vec::with_capacity(self.live_faces * 4);
+        for f in 0..self.face_slots() as u32 {
+            if self.face_alive(f) {
+                corners.extend(self.quad(f).map(|v| map[v as usize]));
+            }
+        }
+        Ok((QuadMesh::from_corners(positions, corners)?, slots))
+    }
+
+    /// Checks every structural invariant (O(n)); for tests and debug assertions.
+    ///
+    /// Faces have four distinct live vertices, twins are symmetric and reversed, no two edges
+    /// join the same vertex pair, `vhe` is an outgoing (border, where there is one) half-edge,
+    /// each vertex's corners form one fan, no live vertex is unused, no singlet, and doublets
+    /// (interior valence 2) only if `allow_doublets`.
+    pub fn check(&self, allow_doublets: bool) -> Result<(), MeshError> {
+        let mut corners_of = vec![0usize; self.vhe.len()];
+        let mut live_f = 0;
+        for f in 0..self.face_slots() as u32 {
+            if !self.face_alive(f) {
+                if (4 * f..4 * f + 4).any(|h| self.hv[h as usize] != INVALID || self.twin[h as usize] != INVALID) {
+                    return Err(MeshError::TwinMismatch { halfedge: 4 * f, twin: self.twin[4 * f as usize] });
+                }
+                continue;
+            }
+            live_f += 1;
+            let q = self.quad(f);
+            for i in 0..4 {
+                let v = q[i];
+                if v as usize >= self.vhe.len() || self.vhe[v as usize] == INVALID {
+                    return Err(MeshError::IndexOutOfRange { face: f, index: v, vertex_count: self.vhe.len() });
+                }
+                if q[..i].contains(&v) {
+                    return Err(MeshError::RepeatedVertex { face: f, vertex: v });
+                }
+                corners_of[v as usize] += 1;
+            }
+            for h in 4 * f..4 * f + 4 {
+                let t = self.twin[h as usize];
+                if t == INVALID {
+                    continue;
+                }
+                if self.twin[t as usize] != h || self.origin(t) != self.dest(h) || self.dest(t) != self.origin(h) {
+                    return Err(MeshError::TwinMismatch { halfedge: h, twin: t });
+                }
+            }
+        }
+        let mut live_v = 0;
+        let mut nb = Vec::new();
+        for v in 0..self.vhe.len() as u32 {
+            let h = self.vhe[v as usize];
+            if h == INVALID {
+                continue;
+            }
+            live_v += 1;
+            if h as usize >= self.hv.len() || self.hv[h as usize] != v {
+                return Err(MeshError::BadVertexHalfedge { vertex: v, halfedge: h });
+            }
+            // vhe must be the border half-edge if v is on the border
+            let seen = self.outgoing(v).count();
+            let mut has_border = false;
+            for g in self.outgoing(v) {
+                has_border |= self.is_border_he(g);
+            }
+            if has_border && !self.is_border_he(h) {
+                return Err(MeshError::BadVertexHalfedge { vertex: v, halfedge: h });
+            }
+            if seen != corners_of[v as usize] {
+                return Err(MeshError::NonManifoldVertex { vertex: v, corners: corners_of[v as usize] });
+            }
+            nb.clear();
+            self.neighbors_into(v, &mut nb);
+            let n = nb.len();
+            if n < 2 {
+                return Err(MeshError::Singlet { vertex: v });
+            }
+            if n == 2 && !self.is_border_vertex(v) && !allow_doublets {
+                return Err(MeshError::Doublet { vertex: v });
+            }
+            nb.sort_unstable();
+            if nb.windows(2).any(|w| w[0] == w[1]) {
+                let other = nb.windows(2).find(|w| w[0] == w[1]).map_or(v, |w| w[0]);
+                return Err(MeshError::NonManifoldEdge { a: v.min(other), b: v.max(other), count: 2, first_face: face_of(h) });
+            }
+            if nb.contains(&v) {
+                return Err(MeshError::SelfEdge { halfedge: h, vertex: v });
+            }
+        }
+        if live_f != self.live_faces || live_v != self.live_verts {
+            return Err(MeshError::Empty { vertices: live_v, faces: live_f });
+        }
+        // Cross-check against the from-scratch builder on the compacted mesh (catches any
+        // twin that is symmetric but wrong).
+        let (m, _) = self.to_quad_mesh()?;
+        m.check_invariants()
+    }
+}
+
+/// Counter-clockwise fan of outgoing half-edges around a vertex.
+#[derive(Debug, Clone)]
+pub(crate) struct Fan<'a> {
+    m: &'a WorkMesh,
+    first: u32,
+    cur: u32,
+    guard: u32,
+}
+
+impl Iterator for Fan<'_> {
+    type Item = u32;
+    #[inline]
+    fn next(&mut self) -> Option<u32> {
+        if self.cur == INVALID {
+            return None;
+        }
+        let h = self.cur;
+        let t = self.m.twin[prev(h) as usize];
+        self.guard += 1;
+        // The guard bounds the walk on a corrupted structure (never reached on a valid one:
+        // a fan has at most one half-edge per face).
+        self.cur = if t == self.first || self.guard as usize > self.m.hv.len() / 4 { INVALID } else { t };
+        Some(h)
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// An `n` x `m` grid of unit quads in the z = 0 plane.
+    pub(crate) fn grid(n: u32, m: u32) -> QuadMesh {
+        let mut p = Vec::new();
+        for j in 0..=m {
+            for i in 0..=n {
+                p.push(DVec3::new(i as f64, j as f64, 0.0));
+            }
+        }
+        let mut f = Vec::new();
+        for j in 0..m {
+            for i in 0..n {
+                let a = j * (n + 1) + i;
+                f.push([a, a + 1, a + n + 2, a + n + 1]);
+            }
+        }
+        QuadMesh::from_faces(p, &f).unwrap()
+    }
+
+    #[test]
+    fn round_trips_a_grid() {
+        let g = grid(4, 3);
+        let w = WorkMesh::from_quad_mesh(&g);
+        w.check(false).unwrap();
+        let (back, slots) = w.to_quad_mesh().unwrap();
+        assert_eq!(back, g);
+        assert_eq!(slots, (0..20).collect::<Vec<u32>>());
+        assert_eq!(w.valence(6), 4);
+        assert!(w.adjacent(6, 7) && !w.adjacent(6, 12));
+    }
+}
