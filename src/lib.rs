@@ -7,5 +7,7 @@
 #![deny(unsafe_code)]
 
 pub mod mesh;
+pub mod metrics;
+pub mod surface;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
