@@ -9,5 +9,7 @@
 pub mod mesh;
 pub mod oplog;
 pub mod simplify;
+pub mod metrics;
+pub mod surface;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
