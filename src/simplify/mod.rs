@@ -1,4 +1,211 @@
-//! Quad mesh simplification (paper Secs. 3 and 5).
+//! Quad mesh simplification ("Practical quad mesh simplification", Tarini et al. 2010,
+//! Secs. 3 and 5).
+//!
+//! The driver follows Sec. 3.1:
+//!
+//! 1. global tangent-space smoothing of `M0` until it settles;
+//! 2. until the target is met: (a.i) every profitable rotation, most profitable first;
+//!    (a.ii) the collapse of the shortest element that is legal, with cleaning (doublet
+//!    removal) right after; (b) local smoothing around what changed;
+//! 3. final global smoothing.
+//!
+//! Vertices stay on the reference surface (the original triangle mesh, or `M0`
+//! triangulated): smoothing moves them in 3D and projects them back by a warm-started local
+//! walk. Border vertices slide along the border; border corners (sharp turns) stay put.
+//! Every change is reported to an [`OpSink`](crate::oplog::OpSink), from which the
+//! whole history can be replayed in both directions.
+//!
+//! ```
+//! use quadlod::simplify::{simplify, Options, Target};
+//! # let grid = quadlod::simplify::doc_grid(12);
+//! let coarse = simplify(&grid, None, Target::Quads(40), &Options::default()).unwrap();
+//! assert!(coarse.quad_count() <= 40);
+//! coarse.assert_invariants();
+//! ```
 
+mod driver;
 pub(crate) mod ops;
+mod queue;
+pub(crate) mod reference;
+mod smooth;
 pub(crate) mod work;
+
+pub use driver::Simplifier;
+
+use crate::mesh::{MeshError, QuadMesh};
+use crate::oplog::NullSink;
+
+/// When to stop simplifying.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// Stop at this many quads (or fewer, if cleaning removed one more).
+    Quads(usize),
+    /// Stop at this fraction of the input quad count (0 < ratio <= 1).
+    Ratio(f64),
+    /// Go as far as any legal collapse remains.
+    Coarsest,
+}
+
+/// Simplifier settings. `Options::default()` is a safe choice for any mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Options {
+    /// Keep doublets (interior valence-2 vertices) instead of removing them as they appear
+    /// (Sec. 3.3: they can be a good configuration at extreme positive curvature). Default
+    /// `false`.
+    pub keep_doublets: bool,
+    /// Perform profitable rotations (Sec. 3.2.1). Default `true`.
+    pub rotations: bool,
+    /// Most rotations performed before each collapse (bounds rare cycles). Default 16.
+    pub max_rotations_per_collapse: usize,
+    /// Collapses between two local smoothing passes (the "fixed number of times" of step
+    /// 2a). Default 1.
+    pub collapses_per_smoothing: usize,
+    /// Iterations of local smoothing after each step (Sec. 5 uses 20). Default 20.
+    pub local_iterations: usize,
+    /// A vertex that moves more than this fraction of `mu` during local smoothing schedules
+    /// its neighbours. Default 0.02.
+    pub spread_threshold_rel_mu: f64,
+    /// Iteration cap of the global smoothing passes. Default 100.
+    pub global_iterations: usize,
+    /// Global smoothing stops once no vertex moves more than this fraction of `mu`.
+    /// Default 0.002.
+    pub global_tolerance_rel_mu: f64,
+    /// Relaxation step of the mass-spring smoothing, in (0, 1]. Default 0.6.
+    pub relaxation: f64,
+    /// Smooth globally once the target is met (step 3). Default `true`.
+    pub final_smoothing: bool,
+    /// Border points where the border turns by more than this many degrees stay fixed.
+    /// Default 50.
+    pub border_corner_deg: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            keep_doublets: false,
+            rotations: true,
+            max_rotations_per_collapse: 16,
+            collapses_per_smoothing: 1,
+            local_iterations: 20,
+            spread_threshold_rel_mu: 0.02,
+            global_iterations: 15,
+            global_tolerance_rel_mu: 0.002,
+            relaxation: 0.6,
+            final_smoothing: true,
+            border_corner_deg: 50.0,
+        }
+    }
+}
+
+/// Which part of the run a [`Progress`] report is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Step 1.
+    InitialSmoothing,
+    /// Step 2.
+    Simplifying,
+    /// Step 3.
+    FinalSmoothing,
+}
+
+/// A progress report: `done` of `total` units of `phase`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Progress {
+    /// The phase.
+    pub phase: Phase,
+    /// Units done.
+    pub done: u64,
+    /// Units in all.
+    pub total: u64,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Report {
+    /// Quads at the start.
+    pub quads_in: usize,
+    /// Quads at the end.
+    pub quads_out: usize,
+    /// Diagonal collapses (not counting those ending edge collapses).
+    pub diagonal_collapses: usize,
+    /// Edge collapses.
+    pub edge_collapses: usize,
+    /// Edge rotations.
+    pub edge_rotations: usize,
+    /// Vertex rotations (not counting those starting edge collapses).
+    pub vertex_rotations: usize,
+    /// Doublets removed.
+    pub doublets_removed: usize,
+    /// Singlets removed.
+    pub singlets_removed: usize,
+    /// Collapse candidates refused by the consistency checks.
+    pub refused: usize,
+    /// Vertex moves reported (one per vertex per smoothing pass).
+    pub moves: usize,
+    /// True if the run stopped because no legal collapse remained.
+    pub exhausted: bool,
+    /// Single-vertex smoothing updates performed (a measure of smoothing work).
+    pub smoothing_updates: u64,
+    /// Entries popped from the candidate queues (a measure of queue work).
+    pub queue_pops: u64,
+}
+
+/// Why simplification could not start.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum SimplifyError {
+    /// The reference surface could not be indexed.
+    #[error("reference surface: {0}")]
+    Reference(#[from] crate::surface::SurfaceError),
+    /// The reference mesh is not a valid triangle mesh.
+    #[error("reference mesh: {0}")]
+    Mesh(#[from] MeshError),
+    /// An option is out of range.
+    #[error("option {name} = {value} is out of range ({range})")]
+    BadOption {
+        /// Option name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The allowed range.
+        range: &'static str,
+    },
+}
+
+/// Simplifies `m0` to `target` with default logging (none) and returns the result.
+///
+/// `reference` is the surface vertices stay on; `None` uses `m0` itself (triangulated on the
+/// shorter diagonals). When `m0` came from a triangle mesh, pass that mesh: it is the exact
+/// original surface.
+///
+/// # Errors
+/// See [`SimplifyError`].
+pub fn simplify(
+    m0: &QuadMesh,
+    reference: Option<&crate::TriMesh>,
+    target: Target,
+    opts: &Options,
+) -> Result<QuadMesh, SimplifyError> {
+    let mut s = Simplifier::new(m0, reference, opts.clone())?;
+    s.run(target, &mut NullSink, None);
+    Ok(s.mesh())
+}
+
+/// A flat `n` x `n` grid of unit quads (for documentation examples).
+#[doc(hidden)]
+pub fn doc_grid(n: u32) -> QuadMesh {
+    let mut p = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            p.push(glam::DVec3::new(i as f64, j as f64, 0.0));
+        }
+    }
+    let mut f = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let a = j * (n + 1) + i;
+            f.push([a, a + 1, a + n + 2, a + n + 1]);
+        }
+    }
+    QuadMesh::from_faces(p, &f).expect("grid is valid")
+}

@@ -210,6 +210,20 @@ impl WorkMesh {
         self.live_verts -= 1;
     }
 
+    /// True if `v` is a doublet whose two quads share all four corners (a two-quad closed
+    /// component, which no operation can simplify further).
+    pub fn is_pillow_vertex(&self, v: u32) -> bool {
+        let h = self.vhe[v as usize];
+        let g = self.twin[prev(h) as usize];
+        if g == INVALID {
+            return false;
+        }
+        let (mut a, mut b) = (self.quad(face_of(h)), self.quad(face_of(g)));
+        a.sort_unstable();
+        b.sort_unstable();
+        a == b
+    }
+
     /// Compacts live elements into a [`QuadMesh`]; returns it and, for each output vertex,
     /// its slot here. Vertex and face order follow slot order.
     ///
@@ -301,7 +315,7 @@ impl WorkMesh {
             if n < 2 {
                 return Err(MeshError::Singlet { vertex: v });
             }
-            if n == 2 && !self.is_border_vertex(v) && !allow_doublets {
+            if n == 2 && !self.is_border_vertex(v) && !allow_doublets && !self.is_pillow_vertex(v) {
                 return Err(MeshError::Doublet { vertex: v });
             }
             nb.sort_unstable();

@@ -61,12 +61,21 @@ pub(crate) fn check_collapse_diagonal(m: &WorkMesh, h: u32) -> Result<DiagonalPl
         }
     }
     // Link condition: a common neighbour other than b and d would get two edges to w.
-    let mut na = Vec::with_capacity(8);
-    m.neighbors_into(a, &mut na);
-    let mut nc = Vec::with_capacity(8);
-    m.neighbors_into(c, &mut nc);
-    if nc.iter().any(|&x| x != b && x != d && na.contains(&x)) {
-        return Err(Reject::WouldDuplicateEdge);
+    // (Valences are small, so the quadratic scan beats collecting and sorting.)
+    let border_c = m.is_border_vertex(c);
+    let mut last = INVALID;
+    for g in m.outgoing(c) {
+        let x = m.dest(g);
+        if x != b && x != d && m.adjacent(a, x) {
+            return Err(Reject::WouldDuplicateEdge);
+        }
+        last = g;
+    }
+    if border_c && last != INVALID {
+        let x = m.origin(super::super::work::prev(last));
+        if x != b && x != d && m.adjacent(a, x) {
+            return Err(Reject::WouldDuplicateEdge);
+        }
     }
     let dangling = if b_corner {
         Some(b)

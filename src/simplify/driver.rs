@@ -1,0 +1,659 @@
+//! The simplification loop (paper Sec. 3.1, steps 1-3).
+
+use super::ops::diagonal_collapse::{check_collapse_diagonal, collapse_diagonal};
+use super::ops::doublet::{check_remove_doublet, is_doublet, remove_doublet};
+use super::ops::edge_collapse::{begin_collapse_edge, check_collapse_edge};
+use super::ops::edge_rotate::{check_rotate_edge, rotate_edge};
+use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
+use super::ops::Reject;
+use super::queue::{
+    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, Ids,
+    MaxQueue, MinQueue, RotateElem,
+};
+use super::reference::{Curves, ReferenceSurface};
+use super::smooth::Constraint;
+use super::work::{face_of, step, WorkMesh};
+use super::{Options, Phase, Progress, Report, SimplifyError, Target};
+use crate::mesh::{QuadMesh, TriMesh, INVALID};
+use crate::oplog::{OpSink, Record, Spin};
+use glam::DVec3;
+
+/// Vertex mark: its position changed.
+const MOVED: u8 = 1;
+/// Vertex mark: the faces around it changed.
+const TOPO: u8 = 2;
+/// Relative priority change below which a queued entry is left as it is (the queue order is
+/// exact up to this factor; it saves most re-pushes while smoothing moves vertices a little).
+const SLACK: f32 = 0.02;
+/// Position-optimization iterations for the vertex a collapse creates ("placed to minimize
+/// objective (1) in its star", Sec. 3.2.2).
+const PLACE_ITERATIONS: usize = 4;
+
+/// A quad mesh being simplified. See the [module docs](super).
+pub struct Simplifier {
+    pub(crate) m: WorkMesh,
+    pub(crate) reference: ReferenceSurface,
+    pub(crate) curves: Curves,
+    pub(crate) cons: Vec<Constraint>,
+    pub(crate) opts: Options,
+    pub(crate) mu: f64,
+    area: f64,
+    quads_in: usize,
+    ids: Ids,
+    cq: MinQueue,
+    cq_key: Vec<f32>,
+    cq_in: Vec<bool>,
+    rq: MaxQueue,
+    rq_key: Vec<f32>,
+    rq_in: Vec<bool>,
+    mark: Vec<u8>,
+    dirty: Vec<u32>,
+    pub(crate) sched: Vec<u32>,
+    pub(crate) seen: Vec<u32>,
+    pub(crate) stamp: u32,
+    pub(crate) move_epoch: u32,
+    touched: Vec<u32>,
+    fan_buf: Vec<u32>,
+    pub(crate) report: Report,
+    started: bool,
+    since_area: usize,
+}
+
+impl Simplifier {
+    /// Prepares the simplification of `m0`, whose vertices stay on `reference` (`None`:
+    /// `m0` itself, triangulated on its shorter diagonals).
+    ///
+    /// O(n log n) (spatial index).
+    ///
+    /// # Errors
+    /// A bad option or reference mesh.
+    pub fn new(m0: &QuadMesh, reference: Option<&TriMesh>, opts: Options) -> Result<Simplifier, SimplifyError> {
+        if !(opts.relaxation > 0.0 && opts.relaxation <= 1.0) {
+            return Err(SimplifyError::BadOption { name: "relaxation", value: opts.relaxation, range: "(0, 1]" });
+        }
+        let tri = match reference {
+            Some(t) => t.clone(),
+            None => TriMesh::from_faces(m0.positions().to_vec(), &m0.triangulate_shorter_diagonal())?,
+        };
+        let reference = ReferenceSurface::new(tri)?;
+        let polylines = reference.border_polylines();
+        let closed = vec![true; polylines.len()];
+        let curves = Curves::new(&polylines, &closed, opts.border_corner_deg);
+        let m = WorkMesh::from_quad_mesh(m0);
+        let scale = m0.bbox_diagonal().max(f64::MIN_POSITIVE);
+        let cons = (0..m.vertex_slots() as u32)
+            .map(|v| {
+                let p = m.pos[v as usize];
+                if m.is_border_vertex(v) {
+                    if curves.corner_near(p, 1e-9 * scale).is_some() {
+                        return Constraint::Pinned;
+                    }
+                    if let Some((_, s)) = curves.nearest(p) {
+                        return Constraint::Curve(s);
+                    }
+                }
+                Constraint::Free(reference.nearest(p).1)
+            })
+            .collect();
+        let ids = Ids::new(m.face_slots());
+        let nv = m.vertex_slots();
+        let area = reference.area;
+        let mu = (area / m0.quad_count() as f64).sqrt();
+        Ok(Simplifier {
+            cq_key: vec![f32::INFINITY; ids.collapse_count()],
+            cq_in: vec![false; ids.collapse_count()],
+            rq_key: vec![0.0; ids.rotate_count(nv)],
+            rq_in: vec![false; ids.rotate_count(nv)],
+            mark: vec![0; nv],
+            sched: vec![0; nv],
+            seen: vec![0; nv],
+            stamp: 0,
+            move_epoch: 1,
+            dirty: Vec::new(),
+            touched: Vec::new(),
+            fan_buf: Vec::new(),
+            cq: MinQueue::default(),
+            rq: MaxQueue::default(),
+            report: Report { quads_in: m0.quad_count(), ..Report::default() },
+            quads_in: m0.quad_count(),
+            started: false,
+            since_area: 0,
+            m,
+            reference,
+            curves,
+            cons,
+            opts,
+            mu,
+            area,
+            ids,
+        })
+    }
+
+    /// Live quads now.
+    #[must_use]
+    pub fn quad_count(&self) -> usize {
+        self.m.quad_count()
+    }
+
+    /// The current mesh, compacted (vertex and face order follow the input ids).
+    ///
+    /// # Panics
+    /// Never on a correct simplifier; the working mesh is checked by construction.
+    #[must_use]
+    pub fn mesh(&self) -> QuadMesh {
+        self.m.to_quad_mesh().expect("working mesh keeps its invariants").0
+    }
+
+    /// For each vertex of [`Self::mesh`], its id in the input mesh.
+    #[must_use]
+    pub fn vertex_ids(&self) -> Vec<u32> {
+        (0..self.m.vertex_slots() as u32).filter(|&v| self.m.vertex_alive(v)).collect()
+    }
+
+    /// What the run did so far.
+    #[must_use]
+    pub fn report(&self) -> &Report {
+        &self.report
+    }
+
+    /// Runs steps 1-3 until `target` is met or no legal collapse remains; every change goes
+    /// to `sink`. A second call continues from where the first stopped (without repeating
+    /// step 1). `progress` is called now and then.
+    pub fn run(&mut self, target: Target, sink: &mut dyn OpSink, mut progress: Option<&mut dyn FnMut(Progress)>) -> Report {
+        let goal = match target {
+            Target::Quads(n) => n,
+            Target::Ratio(r) => (self.quads_in as f64 * r.clamp(0.0, 1.0)).round() as usize,
+            Target::Coarsest => 0,
+        };
+        if !self.started {
+            self.started = true;
+            let mut cb = |d, t| {
+                if let Some(p) = progress.as_deref_mut() {
+                    p(Progress { phase: Phase::InitialSmoothing, done: d, total: t });
+                }
+            };
+            self.smooth_global(sink, Some(&mut cb));
+            for v in std::mem::take(&mut self.dirty) {
+                self.mark[v as usize] = 0;
+            }
+            self.fill_queues();
+        }
+        let start = self.m.quad_count();
+        let total = start.saturating_sub(goal) as u64;
+        let every = (total / 200).max(1);
+        let mut last = 0;
+        while self.m.quad_count() > goal {
+            let mut did = false;
+            for _ in 0..self.opts.collapses_per_smoothing.max(1) {
+                if self.opts.rotations {
+                    self.rotate_profitable(sink);
+                }
+                if !self.collapse_shortest(sink) {
+                    self.report.exhausted = true;
+                    break;
+                }
+                did = true;
+                if self.m.quad_count() <= goal {
+                    break;
+                }
+            }
+            if !did {
+                break;
+            }
+            self.update_mu();
+            let seeds = std::mem::take(&mut self.touched);
+            self.smooth_local(&seeds, sink);
+            self.touched = seeds;
+            self.touched.clear();
+            self.refresh_queues();
+            let done = (start - self.m.quad_count()) as u64;
+            if done - last >= every {
+                last = done;
+                if let Some(p) = progress.as_deref_mut() {
+                    p(Progress { phase: Phase::Simplifying, done, total });
+                }
+            }
+        }
+        if self.opts.final_smoothing {
+            self.update_area();
+            let mut cb = |d, t| {
+                if let Some(p) = progress.as_deref_mut() {
+                    p(Progress { phase: Phase::FinalSmoothing, done: d, total: t });
+                }
+            };
+            self.smooth_global(sink, Some(&mut cb));
+            self.refresh_queues();
+        }
+        self.report.quads_out = self.m.quad_count();
+        self.report.clone()
+    }
+
+    fn update_area(&mut self) {
+        let mut a = 0.0;
+        for f in 0..self.m.face_slots() as u32 {
+            if self.m.face_alive(f) {
+                let [p0, p1, p2, p3] = self.m.quad(f).map(|v| self.m.pos[v as usize]);
+                let t = (p1 - p0).cross(p2 - p0).length() + (p2 - p0).cross(p3 - p0).length();
+                let u = (p1 - p0).cross(p3 - p0).length() + (p2 - p1).cross(p3 - p1).length();
+                a += 0.25 * (t + u);
+            }
+        }
+        self.area = a;
+        self.since_area = 0;
+        self.update_mu();
+    }
+
+    /// `mu = sqrt(Area(M_i) / |M_i|)` (Eq. 2), with the area refreshed every 1% of quads.
+    fn update_mu(&mut self) {
+        self.since_area += 1;
+        if self.since_area > (self.m.quad_count() / 100).max(64) {
+            self.update_area();
+            return;
+        }
+        self.mu = (self.area / self.m.quad_count().max(1) as f64).sqrt();
+    }
+
+    fn fill_queues(&mut self) {
+        for f in 0..self.m.face_slots() as u32 {
+            if !self.m.face_alive(f) {
+                continue;
+            }
+            for k in 0..2 {
+                self.push_collapse(CollapseElem::Diagonal(f, k), true);
+            }
+            for h in 4 * f..4 * f + 4 {
+                let t = self.m.twin(h);
+                if t != INVALID && h < t {
+                    self.push_collapse(CollapseElem::Edge(h), true);
+                    for s in [Spin::Ccw, Spin::Cw] {
+                        self.push_rotate(RotateElem::Edge(h, s), true);
+                    }
+                }
+            }
+        }
+        for v in 0..self.m.vertex_slots() as u32 {
+            self.push_rotate(RotateElem::Vertex(v), true);
+        }
+    }
+
+    pub(crate) fn mark_moved(&mut self, v: u32) {
+        self.mark_vertex(v, MOVED);
+    }
+
+    fn mark_vertex(&mut self, v: u32, kind: u8) {
+        let m = &mut self.mark[v as usize];
+        if *m == 0 {
+            self.dirty.push(v);
+        }
+        *m |= kind;
+    }
+
+    /// Marks every vertex of the faces around `v` (and `v`) as topologically changed, and
+    /// schedules them for local smoothing.
+    fn touch_star(&mut self, v: u32) {
+        if !self.m.vertex_alive(v) {
+            return;
+        }
+        let mut fan = std::mem::take(&mut self.fan_buf);
+        fan.clear();
+        fan.extend(self.m.outgoing(v));
+        self.mark_vertex(v, TOPO);
+        self.touched.push(v);
+        for &h in &fan {
+            for i in 1..4 {
+                let u = self.m.origin(step(h, i));
+                self.mark_vertex(u, TOPO);
+                self.touched.push(u);
+            }
+        }
+        self.fan_buf = fan;
+    }
+
+    fn collapse_key(&self, e: CollapseElem) -> Option<f64> {
+        match e {
+            CollapseElem::Diagonal(f, k) => self.m.face_alive(f).then(|| diagonal_length(&self.m, f, k)),
+            CollapseElem::Edge(h) => {
+                (self.m.face_alive(face_of(h)) && self.m.twin(h) != INVALID).then(|| edge_length(&self.m, h))
+            }
+        }
+    }
+
+    /// Queues a collapse candidate. An element has at most one current entry (its key is
+    /// `cq_key`); it is pushed again when its priority improves by more than [`SLACK`], or,
+    /// if it has no current entry (it was tried and refused), when `force` says its
+    /// neighbourhood changed. Entries whose key is not the current one are stale and skipped.
+    fn push_collapse(&mut self, e: CollapseElem, force: bool) {
+        let Some(k) = self.collapse_key(e) else { return };
+        let k = quantize(k);
+        let id = self.ids.collapse(e) as usize;
+        let push = if self.cq_in[id] { k < self.cq_key[id] * (1.0 - SLACK) } else { force };
+        if push {
+            self.cq.push(k, id as u32);
+            self.cq_key[id] = k;
+            self.cq_in[id] = true;
+        }
+    }
+
+    fn rotate_profit(&self, e: RotateElem) -> f64 {
+        match e {
+            RotateElem::Edge(h, s) => {
+                if self.m.face_alive(face_of(h)) {
+                    edge_rotation_profit(&self.m, h, s)
+                } else {
+                    0.0
+                }
+            }
+            RotateElem::Vertex(v) => vertex_rotation_profit(&self.m, v),
+        }
+    }
+
+    /// Queues a profitable rotation (same scheme as [`Self::push_collapse`]).
+    fn push_rotate(&mut self, e: RotateElem, force: bool) {
+        if !self.opts.rotations {
+            return;
+        }
+        let p = quantize(self.rotate_profit(e));
+        if p <= 0.0 {
+            return;
+        }
+        let id = self.ids.rotate(e) as usize;
+        let push = if self.rq_in[id] { p > self.rq_key[id] * (1.0 + SLACK) } else { true };
+        let _ = force;
+        if push {
+            self.rq.push(p, id as u32);
+            self.rq_key[id] = p;
+            self.rq_in[id] = true;
+        }
+    }
+
+    /// Re-prioritizes the candidates around every vertex marked since the last call.
+    fn refresh_queues(&mut self) {
+        let dirty = std::mem::take(&mut self.dirty);
+        for &v in &dirty {
+            let kind = std::mem::take(&mut self.mark[v as usize]);
+            if !self.m.vertex_alive(v) {
+                continue;
+            }
+            let force = kind & TOPO != 0;
+            let mut fan = std::mem::take(&mut self.fan_buf);
+            fan.clear();
+            fan.extend(self.m.outgoing(v));
+            for &h in &fan {
+                let f = face_of(h);
+                self.push_collapse(CollapseElem::Diagonal(f, (h & 3) % 2), force);
+                let t = self.m.twin(h);
+                if t != INVALID {
+                    let c = h.min(t);
+                    self.push_collapse(CollapseElem::Edge(c), force);
+                    for s in [Spin::Ccw, Spin::Cw] {
+                        self.push_rotate(RotateElem::Edge(c, s), force);
+                    }
+                }
+            }
+            self.fan_buf = fan;
+            self.push_rotate(RotateElem::Vertex(v), force);
+        }
+        self.dirty = dirty;
+        self.dirty.clear();
+    }
+
+    /// Step 2a.i: profitable rotations, most profitable first, until none is left (or the
+    /// per-collapse budget is spent).
+    fn rotate_profitable(&mut self, sink: &mut dyn OpSink) {
+        let mut done = 0;
+        while done < self.opts.max_rotations_per_collapse {
+            let Some((k, id)) = self.rq.pop() else { return };
+            self.report.queue_pops += 1;
+            if !self.rq_in[id as usize] || k != self.rq_key[id as usize] {
+                continue; // stale
+            }
+            self.rq_in[id as usize] = false;
+            let e = self.ids.rotate_elem(id);
+            let cur = quantize(self.rotate_profit(e));
+            if cur <= 0.0 {
+                continue;
+            }
+            if cur < k * (1.0 - SLACK) {
+                self.rq.push(cur, id);
+                self.rq_key[id as usize] = cur;
+                self.rq_in[id as usize] = true;
+                continue;
+            }
+            let rec = match e {
+                RotateElem::Edge(h, s) => match check_rotate_edge(&self.m, h, s) {
+                    Ok(p) => {
+                        self.report.edge_rotations += 1;
+                        rotate_edge(&mut self.m, &p)
+                    }
+                    Err(_) => continue,
+                },
+                RotateElem::Vertex(v) => match check_rotate_vertex(&self.m, v, None) {
+                    Ok(p) => {
+                        self.report.vertex_rotations += 1;
+                        rotate_vertex(&mut self.m, &p)
+                    }
+                    Err(_) => continue,
+                },
+            };
+            for fc in &rec.faces {
+                for v in fc.after {
+                    self.mark_vertex(v, TOPO);
+                    self.touched.push(v);
+                }
+            }
+            sink.record(&Record::Rewrite(rec));
+            self.refresh_queues();
+            done += 1;
+        }
+    }
+
+    /// Step 2a.ii: collapses the shortest element that can be collapsed. Returns false if
+    /// none is left.
+    fn collapse_shortest(&mut self, sink: &mut dyn OpSink) -> bool {
+        if self.cq.len() > 16 * self.m.quad_count() + 4096 {
+            let (key, inq) = (&self.cq_key, &self.cq_in);
+            self.cq.retain(|k, id| inq[id as usize] && key[id as usize] == k);
+        }
+        while let Some((k, id)) = self.cq.pop() {
+            self.report.queue_pops += 1;
+            if !self.cq_in[id as usize] || k != self.cq_key[id as usize] {
+                continue; // stale
+            }
+            self.cq_in[id as usize] = false;
+            let e = self.ids.collapse_elem(id);
+            let Some(cur) = self.collapse_key(e) else { continue };
+            let cur = quantize(cur);
+            if cur > k * (1.0 + SLACK) {
+                self.cq.push(cur, id);
+                self.cq_key[id as usize] = cur;
+                self.cq_in[id as usize] = true;
+                continue;
+            }
+            let done = match e {
+                CollapseElem::Diagonal(f, k) => self.try_diagonal(f, k, sink),
+                CollapseElem::Edge(h) => self.try_edge(h, sink),
+            };
+            match done {
+                Ok(()) => return true,
+                Err(_) => self.report.refused += 1,
+            }
+        }
+        false
+    }
+
+    /// The constraint and starting position of the vertex that merging `gone` into `keep`
+    /// creates (the stronger constraint wins; two curve vertices must share their curve).
+    fn merged_constraint(&self, keep: u32, gone: u32, dangling: Option<u32>) -> Result<(Constraint, DVec3), Reject> {
+        if dangling.is_some_and(|d| self.cons[d as usize] == Constraint::Pinned) {
+            return Err(Reject::Constraint);
+        }
+        let (pk, pg) = (self.m.pos[keep as usize], self.m.pos[gone as usize]);
+        let mid = (pk + pg) * 0.5;
+        Ok(match (self.cons[keep as usize], self.cons[gone as usize]) {
+            (Constraint::Pinned, Constraint::Pinned) => return Err(Reject::Constraint),
+            (Constraint::Pinned, _) => (Constraint::Pinned, pk),
+            (_, Constraint::Pinned) => (Constraint::Pinned, pg),
+            (Constraint::Curve(a), Constraint::Curve(b)) => {
+                if self.curves.curve_of[a as usize] != self.curves.curve_of[b as usize] {
+                    return Err(Reject::Constraint);
+                }
+                let (q, s) = self.curves.project(mid, a);
+                (Constraint::Curve(s), q)
+            }
+            (Constraint::Curve(a), Constraint::Free(_)) => (Constraint::Curve(a), pk),
+            (Constraint::Free(_), Constraint::Curve(b)) => (Constraint::Curve(b), pg),
+            (Constraint::Free(a), Constraint::Free(_)) => {
+                let (q, t) = self.reference.project(mid, a);
+                (Constraint::Free(t), q)
+            }
+        })
+    }
+
+    fn try_diagonal(&mut self, f: u32, k: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
+        let q = self.m.quad(f);
+        let (a, c) = (q[k as usize], q[k as usize + 2]);
+        let (ra, rc) = (self.cons[a as usize].rank(), self.cons[c as usize].rank());
+        let keep = if ra > rc || (ra == rc && a < c) { a } else { c };
+        let h = (4 * f..4 * f + 4).find(|&g| self.m.origin(g) == keep).ok_or(Reject::Dead)?;
+        let plan = check_collapse_diagonal(&self.m, h)?;
+        let (con, start) = self.merged_constraint(plan.keep, plan.gone, plan.dangling)?;
+        let rec = collapse_diagonal(&mut self.m, &plan, start);
+        self.report.diagonal_collapses += 1;
+        self.finish_collapse(rec, con, sink);
+        Ok(())
+    }
+
+    fn try_edge(&mut self, h: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
+        let t = self.m.twin(h);
+        if t == INVALID {
+            return Err(Reject::Border);
+        }
+        // Rotate around the endpoint whose star suffers less from the rotation first.
+        let raw = |s: &Self, v: u32| {
+            let x = s.m.pos[v as usize];
+            s.m.outgoing(v)
+                .map(|g| x.distance(s.m.pos[s.m.dest(g) as usize]) - x.distance(s.m.pos[s.m.origin(step(g, 2)) as usize]))
+                .sum::<f64>()
+        };
+        let (a, b) = (self.m.origin(h), self.m.dest(h));
+        let order = if raw(self, a) >= raw(self, b) { [h, t] } else { [t, h] };
+        let mut why = Reject::NotApplicable;
+        for g in order {
+            let (keep, gone) = (self.m.origin(g), self.m.dest(g));
+            let rot = match check_collapse_edge(&self.m, g) {
+                Ok(r) => r,
+                Err(r) => {
+                    why = r;
+                    continue;
+                }
+            };
+            let (con, start) = match self.merged_constraint(keep, gone, None) {
+                Ok(x) => x,
+                Err(r) => {
+                    why = r;
+                    continue;
+                }
+            };
+            match begin_collapse_edge(&mut self.m, g, &rot) {
+                Ok((rw, plan)) => {
+                    sink.record(&Record::Rewrite(rw));
+                    let rec = collapse_diagonal(&mut self.m, &plan, start);
+                    self.report.edge_collapses += 1;
+                    self.finish_collapse(rec, con, sink);
+                    return Ok(());
+                }
+                Err(r) => why = r,
+            }
+        }
+        Err(why)
+    }
+
+    /// Places the merged vertex, records the collapse, removes the doublets it created and
+    /// schedules the neighbourhood for smoothing and re-prioritization.
+    fn finish_collapse(&mut self, mut rec: crate::oplog::Collapse, con: Constraint, sink: &mut dyn OpSink) {
+        let w = rec.keep;
+        self.cons[w as usize] = con;
+        for _ in 0..PLACE_ITERATIONS {
+            if con == Constraint::Pinned {
+                break;
+            }
+            let p = self.relaxed(w);
+            let q = self.constrain(w, p);
+            self.m.pos[w as usize] = q;
+        }
+        rec.keep_to = self.m.pos[w as usize];
+        sink.record(&Record::Collapse(rec));
+        self.touch_star(w);
+        if !self.opts.keep_doublets {
+            self.remove_doublets_near(w, sink);
+        }
+    }
+
+    /// Removes doublets among the neighbours of `w`, and those that their removal creates.
+    fn remove_doublets_near(&mut self, w: u32, sink: &mut dyn OpSink) {
+        let mut stack = Vec::new();
+        self.m.neighbors_into(w, &mut stack);
+        stack.push(w);
+        while let Some(v) = stack.pop() {
+            if !is_doublet(&self.m, v) || self.cons[v as usize] == Constraint::Pinned {
+                continue;
+            }
+            let Ok(plan) = check_remove_doublet(&self.m, v) else { continue };
+            let a = self.m.dest(plan.keep_he);
+            let b = self.m.origin(step(plan.keep_he, 3));
+            let rec = remove_doublet(&mut self.m, &plan);
+            self.report.doublets_removed += 1;
+            let y = rec.keep;
+            sink.record(&Record::Collapse(rec));
+            for u in [a, b, y] {
+                self.touch_star(u);
+                stack.push(u);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::ops::testutil::cube_n;
+    use super::super::*;
+    use crate::oplog::{FaceState, OpLog};
+
+    fn check_run(m0: &QuadMesh, target: Target) -> (Simplifier, OpLog) {
+        let mut s = Simplifier::new(m0, None, Options::default()).unwrap();
+        let mut log = OpLog::default();
+        s.run(target, &mut log, None);
+        s.m.check(false).unwrap();
+        (s, log)
+    }
+
+    #[test]
+    fn grid_simplifies_and_log_replays_both_ways() {
+        let g = doc_grid(16);
+        let (s, log) = check_run(&g, Target::Quads(60));
+        let out = s.mesh();
+        out.assert_invariants();
+        assert!(out.quad_count() <= 60 && out.quad_count() >= 50, "{}", out.quad_count());
+        assert_eq!(out.border_loops().len(), 1);
+        assert_eq!(out.euler_characteristic(), 1);
+        // the four grid corners stay where they were
+        for c in [glam::DVec3::ZERO, glam::DVec3::new(16.0, 0.0, 0.0), glam::DVec3::new(16.0, 16.0, 0.0)] {
+            assert!(out.positions().iter().any(|&p| p == c), "corner {c} moved");
+        }
+        let mut st = FaceState::from_quad_mesh(&g);
+        log.replay_forward(&mut st).unwrap();
+        assert_eq!(st.quad_count(), out.quad_count());
+        log.replay_backward(&mut st).unwrap();
+        assert_eq!(st, FaceState::from_quad_mesh(&g));
+    }
+
+    #[test]
+    fn closed_cube_goes_coarse_keeping_topology() {
+        let m0 = cube_n(6);
+        let (s, _) = check_run(&m0, Target::Coarsest);
+        let out = s.mesh();
+        out.assert_invariants();
+        assert_eq!(out.genus(), 0);
+        assert!(out.quad_count() <= 12, "{}", out.quad_count());
+    }
+}
