@@ -133,6 +133,63 @@ pub enum MeshError {
         /// The vertex.
         vertex: u32,
     },
+    /// The face offsets of a [`crate::PolyMesh`] are inconsistent (`starts` must begin at
+    /// 0, never decrease, and end at the corner count).
+    #[error("face {face}: face offsets are inconsistent (starts must begin at 0, never decrease and end at the corner count)")]
+    BadFaceOffsets {
+        /// The first face whose offsets are wrong.
+        face: u32,
+    },
+    /// A face has (numerically) zero area.
+    #[error("face {face} has zero area")]
+    ZeroAreaFace {
+        /// The face.
+        face: u32,
+    },
+    /// A face uses the same vertex set as an earlier face.
+    #[error("face {face} duplicates face {first} (same vertex set)")]
+    DuplicateFace {
+        /// The later face.
+        face: u32,
+        /// The first face with that vertex set.
+        first: u32,
+    },
+    /// A connected component cannot be oriented consistently (e.g. a Moebius strip).
+    #[error("the component containing face {face} is not orientable")]
+    NonOrientable {
+        /// A face of the component, where the orientation conflict was found.
+        face: u32,
+    },
+    /// An explicit edge ([`crate::PolyMesh::edges`]) refers to a vertex that does not exist.
+    #[error("edge {edge} refers to vertex {index}, but there are only {vertex_count} vertices")]
+    EdgeIndexOutOfRange {
+        /// The edge.
+        edge: u32,
+        /// The index found.
+        index: u32,
+        /// Number of vertices.
+        vertex_count: usize,
+    },
+    /// A per-vertex scalar array does not have one value per vertex.
+    #[error("vertex scalar {name:?} has {len} values for {vertex_count} vertices")]
+    ScalarLengthMismatch {
+        /// The scalar's name.
+        name: String,
+        /// Its length.
+        len: usize,
+        /// Number of vertices.
+        vertex_count: usize,
+    },
+    /// A per-vertex scalar value is NaN or infinite.
+    #[error("vertex {vertex} has a non-finite {name:?} value ({value})")]
+    NonFiniteScalar {
+        /// The scalar's name.
+        name: String,
+        /// The vertex.
+        vertex: u32,
+        /// The value.
+        value: f64,
+    },
     /// The mesh is larger than this library supports (u32 indices).
     #[error("mesh too large: {what} count {count} exceeds {max}")]
     TooLarge {

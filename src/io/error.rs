@@ -1,0 +1,272 @@
+//! Typed read and write errors. Every variant that comes from file contents says *where*
+//! ([`Location`]: a line for text, a byte offset for binary data) and what was expected or
+//! found.
+
+use crate::MeshError;
+use std::fmt;
+use std::path::PathBuf;
+
+/// Where in a file a problem was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Location {
+    /// A 1-based line number of a text file (or of a PLY header).
+    Line(u64),
+    /// A 0-based byte offset into a binary file (or the binary part of a PLY/GLB file).
+    Byte(u64),
+    /// The whole file (e.g. a glTF document, whose JSON has no useful line).
+    File,
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Location::Line(l) => write!(f, "line {l}"),
+            Location::Byte(b) => write!(f, "byte {b}"),
+            Location::File => f.write_str("file"),
+        }
+    }
+}
+
+/// A mesh file could not be read: the file and what went wrong.
+#[derive(Debug)]
+pub struct ReadError {
+    /// The file (or the name given to [`crate::io::read_mesh_bytes`]).
+    pub path: PathBuf,
+    /// What went wrong, and where.
+    pub kind: ReadErrorKind,
+}
+
+impl fmt::Display for ReadError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.kind)
+    }
+}
+
+impl std::error::Error for ReadError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        // The kind is part of our own message; its cause (an I/O or glTF error) is next.
+        std::error::Error::source(&self.kind)
+    }
+}
+
+/// What went wrong while reading a mesh file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ReadErrorKind {
+    /// The file could not be opened or read.
+    #[error("cannot read the file")]
+    Io {
+        /// The operating-system error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file name has no extension this library reads.
+    #[error("unknown mesh file extension {extension:?} (expected obj, ply, off, gltf or glb)")]
+    UnknownExtension {
+        /// The extension found (empty if none).
+        extension: String,
+    },
+    /// The file does not start with the format's signature.
+    #[error("bad magic: expected {expected}, found {found:?}")]
+    BadMagic {
+        /// The expected signature.
+        expected: &'static str,
+        /// The first bytes found (at most 16, lossily decoded).
+        found: String,
+    },
+    /// A header line or field is malformed.
+    #[error("{at}: bad header: expected {expected}, found {found:?}")]
+    BadHeader {
+        /// Where.
+        at: Location,
+        /// What the reader expected.
+        expected: &'static str,
+        /// What it found (truncated to 40 characters).
+        found: String,
+    },
+    /// The file ends before the data its header or syntax promises.
+    #[error("{at}: unexpected end of file, expected {expected}")]
+    UnexpectedEof {
+        /// Where the file ended.
+        at: Location,
+        /// What was still expected.
+        expected: &'static str,
+    },
+    /// A token is not a valid number of the needed kind.
+    #[error("{at}: expected {expected}, found {found:?}")]
+    BadNumber {
+        /// Where.
+        at: Location,
+        /// What kind of number was expected.
+        expected: &'static str,
+        /// The token found (truncated to 40 characters; "end of line" if missing).
+        found: String,
+    },
+    /// A face or edge refers to a vertex that does not exist.
+    #[error("{at}: {element} {item} refers to vertex {index} (as written), but there are {vertex_count} vertices")]
+    IndexOutOfRange {
+        /// Where.
+        at: Location,
+        /// "face", "edge" or "polyline".
+        element: &'static str,
+        /// 0-based index of the face or edge.
+        item: u64,
+        /// The index as written in the file (1-based or negative for OBJ, 0-based elsewhere).
+        index: i64,
+        /// Number of vertices available to it.
+        vertex_count: u64,
+    },
+    /// A count in the header disagrees with the data.
+    #[error("{at}: {what}: header declares {declared}, found {found}")]
+    CountMismatch {
+        /// Where.
+        at: Location,
+        /// What was counted.
+        what: &'static str,
+        /// The declared count.
+        declared: u64,
+        /// The count found (a lower bound when there is more data than declared).
+        found: u64,
+    },
+    /// A vertex coordinate is NaN or infinite.
+    #[error("{at}: vertex {vertex} has a non-finite coordinate ({value})")]
+    NonFiniteCoordinate {
+        /// Where.
+        at: Location,
+        /// 0-based vertex index.
+        vertex: u64,
+        /// The value.
+        value: f64,
+    },
+    /// A vertex property other than the position is NaN or infinite.
+    #[error("{at}: vertex {vertex} has a non-finite {property:?} value ({value})")]
+    NonFiniteProperty {
+        /// Where.
+        at: Location,
+        /// 0-based vertex index.
+        vertex: u64,
+        /// The property name.
+        property: String,
+        /// The value.
+        value: f64,
+    },
+    /// The file uses a variant of its format that this reader does not support.
+    #[error("{at}: unsupported {what}: {found:?}")]
+    Unsupported {
+        /// Where.
+        at: Location,
+        /// What is unsupported ("PLY format", "property type", "OFF variant", ...).
+        what: &'static str,
+        /// The value found.
+        found: String,
+    },
+    /// A count in the header needs more bytes than the file has left (checked before any
+    /// allocation).
+    #[error("{at}: {what} count {count} needs at least {needed} bytes but only {left} remain")]
+    TooLarge {
+        /// Where.
+        at: Location,
+        /// What was counted.
+        what: &'static str,
+        /// The declared count.
+        count: u64,
+        /// Minimum bytes the count needs.
+        needed: u64,
+        /// Bytes left in the file.
+        left: u64,
+    },
+    /// Data follows the last element the header declares.
+    #[error("{at}: {bytes} bytes of data after the last declared element")]
+    TrailingData {
+        /// Where the extra data starts.
+        at: Location,
+        /// How many bytes remain.
+        bytes: u64,
+    },
+    /// The glTF document could not be parsed or failed the `gltf` crate's validation.
+    #[error("invalid glTF document")]
+    Gltf {
+        /// The `gltf` crate's error.
+        #[source]
+        source: gltf::Error,
+    },
+    /// A glTF accessor, buffer view or buffer is unusable.
+    #[error("glTF {what} {index}: expected {expected}, found {found}")]
+    GltfData {
+        /// "accessor", "bufferView", "buffer", "node", ...
+        what: &'static str,
+        /// Its index in the document.
+        index: usize,
+        /// What was expected.
+        expected: &'static str,
+        /// What was found.
+        found: String,
+    },
+}
+
+/// A mesh file could not be written: the file and what went wrong. The target file is
+/// unchanged (see [`crate::io::write_atomic`]).
+#[derive(Debug)]
+pub struct WriteError {
+    /// The target file.
+    pub path: PathBuf,
+    /// What went wrong.
+    pub kind: WriteErrorKind,
+}
+
+impl fmt::Display for WriteError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.path.display(), self.kind)
+    }
+}
+
+impl std::error::Error for WriteError {
+    fn source(&self) -> Option<&(dyn std::error::Error + 'static)> {
+        std::error::Error::source(&self.kind)
+    }
+}
+
+/// What went wrong while writing a mesh file.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WriteErrorKind {
+    /// Creating, writing, syncing or renaming the file failed.
+    #[error("cannot write the file")]
+    Io {
+        /// The operating-system error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file name has no extension this library writes.
+    #[error("unknown or unwritable mesh file extension {extension:?} (expected obj, ply or off)")]
+    UnknownExtension {
+        /// The extension found (empty if none).
+        extension: String,
+    },
+    /// The mesh cannot be written faithfully: bad indices, non-finite positions,
+    /// inconsistent face offsets, or something the format cannot express.
+    #[error("mesh cannot be written")]
+    InvalidMesh {
+        /// The problem, naming the element.
+        #[source]
+        source: MeshError,
+    },
+    /// A vertex property name cannot be written as a PLY property name.
+    #[error("vertex property name {name:?} cannot be written to PLY (empty, whitespace, or x/y/z)")]
+    BadPropertyName {
+        /// The name.
+        name: String,
+    },
+}
+
+/// Truncates a found token for an error message.
+pub(crate) fn shown(bytes: &[u8]) -> String {
+    const MAX: usize = 40;
+    let s = String::from_utf8_lossy(&bytes[..bytes.len().min(MAX)]).into_owned();
+    if bytes.len() > MAX {
+        s + "..."
+    } else {
+        s
+    }
+}

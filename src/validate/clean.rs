@@ -1,0 +1,223 @@
+//! Vertex welding and per-face cleaning: duplicate vertices, degenerate and duplicate faces.
+
+use super::report::RepairReport;
+use super::RepairOptions;
+use crate::{MeshError, PolyMesh};
+use glam::DVec3;
+
+/// A face is "zero area" when twice its area (the length of its Newell normal) is at most
+/// this fraction of its longest edge squared: a sliver with an aspect ratio beyond 1e12.
+/// That is far above the rounding noise of the cross products (about 1e-16 relative, times
+/// the ratio of coordinate magnitude to edge length), so collinear and coincident corners
+/// are caught while that ratio stays below about 1e3-1e4, and far below any face a modeller
+/// or scanner produces on purpose. (Collinear corners of tiny faces far from the origin may
+/// pass as slivers; they do not harm the topology.)
+pub const ZERO_AREA_REL: f64 = 1e-12;
+
+/// Faces under construction, with the input face each came from.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Faces {
+    pub(crate) starts: Vec<u32>,
+    pub(crate) corners: Vec<u32>,
+    pub(crate) origin: Vec<u32>,
+}
+
+impl Faces {
+    pub(crate) fn new() -> Self {
+        Faces { starts: vec![0], corners: Vec::new(), origin: Vec::new() }
+    }
+    pub(crate) fn len(&self) -> usize {
+        self.origin.len()
+    }
+    pub(crate) fn is_empty(&self) -> bool {
+        self.origin.is_empty()
+    }
+    pub(crate) fn face(&self, f: usize) -> &[u32] {
+        &self.corners[self.starts[f] as usize..self.starts[f + 1] as usize]
+    }
+    pub(crate) fn push(&mut self, corners: &[u32], origin: u32) {
+        self.corners.extend_from_slice(corners);
+        // corner counts never exceed the input's, which is below u32::MAX (checked)
+        self.starts.push(self.corners.len() as u32);
+        self.origin.push(origin);
+    }
+}
+
+/// For each vertex, the lowest-numbered vertex at exactly the same position (itself if
+/// none). `-0.0` and `0.0` are the same position. O(V log V).
+pub(crate) fn merge_duplicates(positions: &[DVec3], report: &mut RepairReport) -> Vec<u32> {
+    let key = |v: u32| positions[v as usize].to_array().map(|c| if c == 0.0 { 0 } else { c.to_bits() });
+    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
+    order.sort_unstable_by_key(|&v| (key(v), v));
+    let mut rep: Vec<u32> = (0..positions.len() as u32).collect();
+    for w in order.windows(2) {
+        if key(w[0]) == key(w[1]) {
+            rep[w[1] as usize] = rep[w[0] as usize];
+        }
+    }
+    for (v, &r) in rep.iter().enumerate() {
+        if r != v as u32 {
+            report.merged_vertices.add(v as u32);
+        }
+    }
+    rep
+}
+
+/// True if the polygon through `pts` has zero area in the sense of [`ZERO_AREA_REL`].
+pub(crate) fn is_zero_area(pts: &[DVec3]) -> bool {
+    let Some(&p0) = pts.first() else { return true };
+    let mut normal = DVec3::ZERO;
+    let mut longest2 = 0.0f64;
+    for (i, &p) in pts.iter().enumerate() {
+        let q = pts[(i + 1) % pts.len()];
+        normal += (p - p0).cross(q - p0);
+        longest2 = longest2.max(p.distance_squared(q));
+    }
+    normal.length() <= ZERO_AREA_REL * longest2
+}
+
+/// True if `face` uses a vertex twice.
+fn has_repeat(face: &[u32], scratch: &mut Vec<u32>) -> bool {
+    if face.len() <= 8 {
+        return face.iter().enumerate().any(|(i, v)| face[..i].contains(v));
+    }
+    scratch.clear();
+    scratch.extend_from_slice(face);
+    scratch.sort_unstable();
+    scratch.windows(2).any(|w| w[0] == w[1])
+}
+
+/// Maps corners through `rep`, removes consecutive repeated corners, and drops (or, with
+/// the repair off, reports as errors) faces that are degenerate. O(corners).
+pub(crate) fn clean_faces(
+    mesh: &PolyMesh,
+    rep: &[u32],
+    opts: &RepairOptions,
+    report: &mut RepairReport,
+) -> Result<Faces, MeshError> {
+    let mut out = Faces::new();
+    out.corners.reserve(mesh.corners.len());
+    out.origin.reserve(mesh.face_count());
+    let mut buf = Vec::new();
+    let mut scratch = Vec::new();
+    let mut pts = Vec::new();
+    for (f, raw) in mesh.faces().enumerate() {
+        let face = f as u32;
+        let degenerate = |report: &mut RepairReport, err: MeshError| {
+            if opts.drop_degenerate_faces {
+                report.degenerate_faces.add(face);
+                Ok(())
+            } else {
+                Err(err)
+            }
+        };
+        if raw.len() < 3 {
+            degenerate(report, MeshError::TooFewCorners { face, arity: raw.len() })?;
+            continue;
+        }
+        buf.clear();
+        for &v in raw {
+            let r = rep[v as usize];
+            if buf.last() != Some(&r) {
+                buf.push(r);
+            }
+        }
+        while buf.len() > 1 && buf.first() == buf.last() {
+            buf.pop();
+        }
+        let shortened = buf.len() != raw.len();
+        if shortened && !opts.drop_degenerate_faces {
+            let i =
+                (0..raw.len()).find(|&i| rep[raw[i] as usize] == rep[raw[(i + 1) % raw.len()] as usize]).unwrap_or(0);
+            return Err(MeshError::RepeatedVertex { face, vertex: rep[raw[i] as usize] });
+        }
+        if has_repeat(&buf, &mut scratch) {
+            let vertex = buf.iter().enumerate().find(|(i, v)| buf[..*i].contains(v)).map_or(0, |(_, &v)| v);
+            degenerate(report, MeshError::RepeatedVertex { face, vertex })?;
+            continue;
+        }
+        if buf.len() < 3 {
+            degenerate(report, MeshError::TooFewCorners { face, arity: buf.len() })?;
+            continue;
+        }
+        pts.clear();
+        pts.extend(buf.iter().map(|&v| mesh.positions[v as usize]));
+        if is_zero_area(&pts) {
+            degenerate(report, MeshError::ZeroAreaFace { face })?;
+            continue;
+        }
+        if shortened {
+            report.shortened_faces.add(face);
+        }
+        out.push(&buf, face);
+    }
+    Ok(out)
+}
+
+/// Drops every face whose vertex set equals that of an earlier face (the earliest is kept),
+/// or reports the first such face as an error with the repair off. O(n log n).
+pub(crate) fn drop_duplicates(
+    faces: Faces,
+    opts: &RepairOptions,
+    report: &mut RepairReport,
+) -> Result<Faces, MeshError> {
+    let mut sorted = faces.corners.clone();
+    for f in 0..faces.len() {
+        sorted[faces.starts[f] as usize..faces.starts[f + 1] as usize].sort_unstable();
+    }
+    let key = |f: u32| &sorted[faces.starts[f as usize] as usize..faces.starts[f as usize + 1] as usize];
+    let mut order: Vec<u32> = (0..faces.len() as u32).collect();
+    order.sort_unstable_by(|&a, &b| key(a).len().cmp(&key(b).len()).then_with(|| key(a).cmp(key(b))).then(a.cmp(&b)));
+    let mut first_of = vec![u32::MAX; faces.len()];
+    for w in order.windows(2) {
+        if key(w[0]) == key(w[1]) {
+            let first = if first_of[w[0] as usize] == u32::MAX { w[0] } else { first_of[w[0] as usize] };
+            first_of[w[1] as usize] = first;
+        }
+    }
+    if first_of.iter().all(|&x| x == u32::MAX) {
+        return Ok(faces);
+    }
+    let mut out = Faces::new();
+    for f in 0..faces.len() {
+        let first = first_of[f];
+        if first == u32::MAX {
+            out.push(faces.face(f), faces.origin[f]);
+            continue;
+        }
+        let (face, first) = (faces.origin[f], faces.origin[first as usize]);
+        if !opts.drop_duplicate_faces {
+            return Err(MeshError::DuplicateFace { face, first });
+        }
+        report.duplicate_faces.add(face);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn zero_area_catches_collinear_and_coincident_corners_only() {
+        let p = |x: f64, y: f64| DVec3::new(x, y, 0.0);
+        assert!(is_zero_area(&[p(0.0, 0.0), p(1.0, 0.0), p(2.0, 0.0)]));
+        assert!(is_zero_area(&[p(1.0, 1.0), p(1.0, 1.0), p(1.0, 1.0)]));
+        assert!(!is_zero_area(&[p(0.0, 0.0), p(1.0, 0.0), p(0.0, 1.0)]));
+        // a thin but real sliver (aspect 1e9) survives
+        assert!(!is_zero_area(&[p(0.0, 0.0), p(1.0, 0.0), p(0.5, 1e-9)]));
+        // away from the origin (coordinates 1000x the edge length), collinear points are
+        // still caught despite rounding
+        let o = DVec3::splat(1.0);
+        assert!(is_zero_area(&[o, o + DVec3::new(1e-3, 1e-3, 0.0), o + DVec3::new(2e-3, 2e-3, 0.0)]));
+    }
+
+    #[test]
+    fn merge_maps_to_lowest_index_and_treats_signed_zero_as_equal() {
+        let pos = vec![DVec3::X, DVec3::ZERO, DVec3::X, DVec3::new(-0.0, 0.0, 0.0), DVec3::Y];
+        let mut r = RepairReport::default();
+        assert_eq!(merge_duplicates(&pos, &mut r), vec![0, 1, 0, 1, 4]);
+        assert_eq!(r.merged_vertices.count, 2);
+        assert_eq!(r.merged_vertices.examples, vec![2, 3]);
+    }
+}
