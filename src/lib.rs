@@ -7,5 +7,6 @@
 #![deny(unsafe_code)]
 
 pub mod mesh;
+pub mod quadrangulate;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
