@@ -25,6 +25,7 @@ pub mod simplify;
 pub mod metrics;
 pub mod surface;
 pub mod validate;
+pub mod quadrangulate;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
 pub use validate::{validate, Repair, RepairOptions, RepairReport, ValidMesh, Validated};
