@@ -218,9 +218,9 @@ mod tests {
     fn odd_strip_gets_one_split_and_stays_consistent() {
         let m = strip(5);
         let mut t = Tris::from_mesh(&m);
-        let comps = t.components();
+        let mut comps = t.components();
         assert_eq!(comps.closed, vec![false]);
-        let s = t.split_odd_components(&comps).unwrap();
+        let s = t.split_odd_components(&mut comps).unwrap();
         assert_eq!(s.len(), 1);
         assert_eq!(t.count(), 6);
         for h in 0..t.corner.len() as u32 {

@@ -46,6 +46,8 @@ pub struct Simplifier {
     rq: MaxQueue,
     rq_key: Vec<f32>,
     rq_in: Vec<bool>,
+    /// Rotations refused by their check; retried only after a topology change near them.
+    rq_refused: Vec<bool>,
     mark: Vec<u8>,
     dirty: Vec<u32>,
     pub(crate) sched: Vec<u32>,
@@ -79,6 +81,9 @@ impl Simplifier {
         let polylines = reference.border_polylines();
         let closed = vec![true; polylines.len()];
         let curves = Curves::new(&polylines, &closed, opts.border_corner_deg);
+        if std::env::var("DBGC").is_ok() {
+            eprintln!("border loops {} lens {:?} corners {}", polylines.len(), polylines.iter().map(|p| p.len()).collect::<Vec<_>>(), curves.corners.len());
+        }
         let m = WorkMesh::from_quad_mesh(m0);
         let scale = m0.bbox_diagonal().max(f64::MIN_POSITIVE);
         let cons = (0..m.vertex_slots() as u32)
@@ -104,6 +109,7 @@ impl Simplifier {
             cq_in: vec![false; ids.collapse_count()],
             rq_key: vec![0.0; ids.rotate_count(nv)],
             rq_in: vec![false; ids.rotate_count(nv)],
+            rq_refused: vec![false; ids.rotate_count(nv)],
             mark: vec![0; nv],
             sched: vec![0; nv],
             seen: vec![0; nv],
@@ -225,6 +231,14 @@ impl Simplifier {
             self.refresh_queues();
         }
         self.report.quads_out = self.m.quad_count();
+        if let Some(x) = std::env::var("DBGV").ok().map(|s| s.parse::<u32>().unwrap()) {
+            for h in self.m.outgoing(x).collect::<Vec<_>>() {
+                let t = self.m.twin(h);
+                let c = if t == INVALID { h } else { h.min(t) };
+                let id = self.ids.collapse(CollapseElem::Edge(c)) as usize;
+                eprintln!("dbg edge {}-{} key {} in {} stored {} border {}", x, self.m.dest(h), edge_length(&self.m, c), self.cq_in[id], self.cq_key[id], t == INVALID);
+            }
+        }
         self.report.clone()
     }
 
@@ -243,10 +257,11 @@ impl Simplifier {
         self.update_mu();
     }
 
-    /// `mu = sqrt(Area(M_i) / |M_i|)` (Eq. 2), with the area refreshed every 1% of quads.
+    /// `mu = sqrt(Area(M_i) / |M_i|)` (Eq. 2), with the area refreshed every 5% of quads
+    /// (it changes slowly; an O(n) refresh per collapse would make the run quadratic).
     fn update_mu(&mut self) {
         self.since_area += 1;
-        if self.since_area > (self.m.quad_count() / 100).max(64) {
+        if self.since_area > (self.m.quad_count() / 20).max(64) {
             self.update_area();
             return;
         }
@@ -263,7 +278,9 @@ impl Simplifier {
             }
             for h in 4 * f..4 * f + 4 {
                 let t = self.m.twin(h);
-                if t != INVALID && h < t {
+                if t == INVALID {
+                    self.push_collapse(CollapseElem::Edge(h), true);
+                } else if h < t {
                     self.push_collapse(CollapseElem::Edge(h), true);
                     for s in [Spin::Ccw, Spin::Cw] {
                         self.push_rotate(RotateElem::Edge(h, s), true);
@@ -313,7 +330,16 @@ impl Simplifier {
         match e {
             CollapseElem::Diagonal(f, k) => self.m.face_alive(f).then(|| diagonal_length(&self.m, f, k)),
             CollapseElem::Edge(h) => {
-                (self.m.face_alive(face_of(h)) && self.m.twin(h) != INVALID).then(|| edge_length(&self.m, h))
+                if !self.m.face_alive(face_of(h)) {
+                    None
+                } else if self.m.twin(h) == INVALID {
+                    // a border edge is removed through one endpoint, taking both of its
+                    // border edges: rank it by the shorter mean of the two
+                    let (a, b) = (self.m.origin(h), self.m.dest(h));
+                    Some(self.border_reach(a).min(self.border_reach(b)))
+                } else {
+                    Some(edge_length(&self.m, h))
+                }
             }
         }
     }
@@ -322,6 +348,13 @@ impl Simplifier {
     /// `cq_key`); it is pushed again when its priority improves by more than [`SLACK`], or,
     /// if it has no current entry (it was tried and refused), when `force` says its
     /// neighbourhood changed. Entries whose key is not the current one are stale and skipped.
+    /// Mean length of the two border edges at border vertex `x`.
+    fn border_reach(&self, x: u32) -> f64 {
+        let (p, n) = self.m.border_neighbors(x);
+        let at = |v: u32| self.m.pos[v as usize];
+        0.5 * (at(p).distance(at(x)) + at(x).distance(at(n)))
+    }
+
     fn push_collapse(&mut self, e: CollapseElem, force: bool) {
         let Some(k) = self.collapse_key(e) else { return };
         let k = quantize(k);
@@ -357,8 +390,10 @@ impl Simplifier {
             return;
         }
         let id = self.ids.rotate(e) as usize;
-        let push = if self.rq_in[id] { p > self.rq_key[id] * (1.0 + SLACK) } else { true };
-        let _ = force;
+        if force {
+            self.rq_refused[id] = false;
+        }
+        let push = if self.rq_in[id] { p > self.rq_key[id] * (1.0 + SLACK) } else { !self.rq_refused[id] };
         if push {
             self.rq.push(p, id as u32);
             self.rq_key[id] = p;
@@ -388,6 +423,13 @@ impl Simplifier {
                     for s in [Spin::Ccw, Spin::Cw] {
                         self.push_rotate(RotateElem::Edge(c, s), force);
                     }
+                } else {
+                    self.push_collapse(CollapseElem::Edge(h), force);
+                }
+                // the border edge arriving at v (the last fan face's previous half-edge)
+                let p = super::work::prev(h);
+                if self.m.twin(p) == INVALID {
+                    self.push_collapse(CollapseElem::Edge(p), force);
                 }
             }
             self.fan_buf = fan;
@@ -420,20 +462,18 @@ impl Simplifier {
                 continue;
             }
             let rec = match e {
-                RotateElem::Edge(h, s) => match check_rotate_edge(&self.m, h, s) {
-                    Ok(p) => {
-                        self.report.edge_rotations += 1;
-                        rotate_edge(&mut self.m, &p)
-                    }
-                    Err(_) => continue,
-                },
-                RotateElem::Vertex(v) => match check_rotate_vertex(&self.m, v, None) {
-                    Ok(p) => {
-                        self.report.vertex_rotations += 1;
-                        rotate_vertex(&mut self.m, &p)
-                    }
-                    Err(_) => continue,
-                },
+                RotateElem::Edge(h, s) => check_rotate_edge(&self.m, h, s).map(|p| {
+                    self.report.edge_rotations += 1;
+                    rotate_edge(&mut self.m, &p)
+                }),
+                RotateElem::Vertex(v) => check_rotate_vertex(&self.m, v, false).map(|p| {
+                    self.report.vertex_rotations += 1;
+                    rotate_vertex(&mut self.m, &p)
+                }),
+            };
+            let Ok(rec) = rec else {
+                self.rq_refused[id as usize] = true;
+                continue;
             };
             for fc in &rec.faces {
                 for v in fc.after {
@@ -523,10 +563,78 @@ impl Simplifier {
         Ok(())
     }
 
+    /// A border edge cannot be collapsed itself (Sec. 3.2.4); we remove one of its endpoints
+    /// instead: an endpoint of valence 2 is a corner whose quad is diagonal-collapsed (which
+    /// removes both its border edges); an endpoint of valence 3 first becomes such a corner by
+    /// rotating its one interior edge (either direction does it; the shorter resulting
+    /// diagonal is tried first). A refused collapse undoes the rotation exactly.
+    fn try_border_edge(&mut self, h: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
+        let (a, b) = (self.m.origin(h), self.m.dest(h));
+        let mut ends = [(self.border_reach(b), b), (self.border_reach(a), a)];
+        ends.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let ends = ends.map(|(_, x)| (self.m.valence(x), x));
+        let mut why = Reject::NotApplicable;
+        for (val, x) in ends {
+            if self.cons[x as usize] == Constraint::Pinned || val > 3 {
+                continue;
+            }
+            let g0 = self.m.vhe[x as usize]; // x's border half-edge (out)
+            if val == 2 {
+                let f = face_of(g0);
+                let j = (g0 & 3) as u32;
+                match self.try_diagonal(f, (j + 1) % 2, sink) {
+                    Ok(()) => return Ok(()),
+                    Err(r) => why = r,
+                }
+                continue;
+            }
+            // valence 3: the interior edge is the second outgoing half-edge of x's fan
+            let g = self.m.twin(super::work::prev(g0));
+            if g == INVALID {
+                continue;
+            }
+            // Either spin leaves x in one quad whose collapse merges x's two border neighbours;
+            // they differ in the new interior edge: try the shorter one first.
+            let mut spins = [Spin::Ccw, Spin::Cw];
+            let len = |s: &Self, spin: Spin| {
+                let (p, q) = super::ops::edge_rotate::rotated_edge(&s.m, g, spin);
+                s.m.pos[p as usize].distance(s.m.pos[q as usize])
+            };
+            if len(self, Spin::Cw) < len(self, Spin::Ccw) {
+                spins.swap(0, 1);
+            }
+            for spin in spins {
+                let Ok(plan) = check_rotate_edge(&self.m, g, spin) else { continue };
+                let faces = [face_of(g), face_of(self.m.twin(g))];
+                let snap = self.m.snapshot(&faces);
+                let rec = rotate_edge(&mut self.m, &plan);
+                debug_assert_eq!(self.m.valence(x), 2);
+                let f = face_of(self.m.vhe[x as usize]);
+                let j = self.m.vhe[x as usize] & 3;
+                let mut staged = crate::oplog::OpLog::default();
+                match self.try_diagonal(f, (j + 1) % 2, &mut staged) {
+                    Ok(()) => {
+                        sink.record(&Record::Rewrite(rec));
+                        for r in &staged.records {
+                            sink.record(r);
+                        }
+                        self.report.edge_rotations += 1;
+                        return Ok(());
+                    }
+                    Err(r) => {
+                        snap.restore(&mut self.m);
+                        why = r;
+                    }
+                }
+            }
+        }
+        Err(why)
+    }
+
     fn try_edge(&mut self, h: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
         let t = self.m.twin(h);
         if t == INVALID {
-            return Err(Reject::Border);
+            return self.try_border_edge(h, sink);
         }
         // Rotate around the endpoint whose star suffers less from the rotation first.
         let raw = |s: &Self, v: u32| {
@@ -538,7 +646,11 @@ impl Simplifier {
         let (a, b) = (self.m.origin(h), self.m.dest(h));
         let order = if raw(self, a) >= raw(self, b) { [h, t] } else { [t, h] };
         let mut why = Reject::NotApplicable;
+        let dbg = std::env::var("DBGV").ok().map(|s| s.parse::<u32>().unwrap());
         for g in order {
+            if dbg.is_some_and(|x| x == self.m.origin(g) || x == self.m.dest(g)) {
+                eprintln!("edge {}-{}: {:?} val {:?}", self.m.origin(g), self.m.dest(g), check_collapse_edge(&self.m, g).map(|_| ()), (self.m.valence(self.m.origin(g)), self.m.valence(self.m.dest(g))));
+            }
             let (keep, gone) = (self.m.origin(g), self.m.dest(g));
             let rot = match check_collapse_edge(&self.m, g) {
                 Ok(r) => r,
@@ -589,11 +701,13 @@ impl Simplifier {
         }
     }
 
-    /// Removes doublets among the neighbours of `w`, and those that their removal creates.
+    /// Removes doublets among the corners of the quads around `w` (an edge collapse's
+    /// rotation can leave one at any of them), and those that their removal creates.
     fn remove_doublets_near(&mut self, w: u32, sink: &mut dyn OpSink) {
-        let mut stack = Vec::new();
-        self.m.neighbors_into(w, &mut stack);
-        stack.push(w);
+        let mut stack = vec![w];
+        for h in self.m.outgoing(w) {
+            stack.extend((1..4).map(|i| self.m.origin(step(h, i))));
+        }
         while let Some(v) = stack.pop() {
             if !is_doublet(&self.m, v) || self.cons[v as usize] == Constraint::Pinned {
                 continue;

@@ -87,10 +87,10 @@ impl Default for Options {
             max_rotations_per_collapse: 16,
             collapses_per_smoothing: 1,
             local_iterations: 20,
-            spread_threshold_rel_mu: 0.02,
-            global_iterations: 15,
+            spread_threshold_rel_mu: 0.015,
+            global_iterations: 30,
             global_tolerance_rel_mu: 0.002,
-            relaxation: 0.6,
+            relaxation: 1.0,
             final_smoothing: true,
             border_corner_deg: 50.0,
         }

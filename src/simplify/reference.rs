@@ -54,21 +54,7 @@ impl Curves {
                 c.link.push([prev, next]);
                 c.curve_of.push(i as u32);
             }
-            for k in 0..n {
-                let is_end = !closed[i] && (k == 0 || k == n - 1);
-                let turn = if is_end {
-                    true
-                } else {
-                    let a = pl[(k + n - 1) % n];
-                    let b = pl[k];
-                    let d = pl[(k + 1) % n];
-                    let (u, v) = ((b - a).normalize_or_zero(), (d - b).normalize_or_zero());
-                    u.dot(v) < cos_max
-                };
-                if turn {
-                    c.corners.push(pl[k]);
-                }
-            }
+            c.corners.extend(corner_points(pl, closed[i], cos_max));
         }
         if !c.seg.is_empty() {
             let pos: Vec<DVec3> = c.seg.iter().flat_map(|s| [s[0], s[1]]).collect();
@@ -134,6 +120,64 @@ impl Curves {
         })
     }
 }
+
+/// Corners of a polyline: its ends if open, and the points where it turns by more than the
+/// angle whose cosine is `cos_max`. The turn at a point is measured between chords reaching
+/// [`CORNER_REACH`] points back and forth (so the zig-zag of a scanned border is not a chain
+/// of corners), and only the sharpest point within that reach counts.
+fn corner_points(pl: &[DVec3], closed: bool, cos_max: f64) -> Vec<DVec3> {
+    let n = pl.len();
+    let mut out = Vec::new();
+    if !closed {
+        out.push(pl[0]);
+        out.push(pl[n - 1]);
+    }
+    let r = CORNER_REACH.min((n - 1) / 2).max(1);
+    let at = |k: isize| -> Option<DVec3> {
+        if closed {
+            Some(pl[k.rem_euclid(n as isize) as usize])
+        } else if k >= 0 && (k as usize) < n {
+            Some(pl[k as usize])
+        } else {
+            None
+        }
+    };
+    // cosine of the turn at each point (1 = straight), over the widest chords available
+    let turn: Vec<f64> = (0..n as isize)
+        .map(|k| {
+            let reach = (1..=r as isize).rev().find(|&j| at(k - j).is_some() && at(k + j).is_some());
+            let Some(j) = reach else { return 1.0 };
+            let (a, b, d) = (at(k - j).unwrap_or(pl[0]), pl[k as usize], at(k + j).unwrap_or(pl[0]));
+            (b - a).normalize_or_zero().dot((d - b).normalize_or_zero())
+        })
+        .collect();
+    for k in 0..n as isize {
+        let t = turn[k as usize];
+        if t >= cos_max || (!closed && (k == 0 || k as usize == n - 1)) {
+            continue;
+        }
+        let sharpest = (1..=r as isize).all(|j| {
+            let nb = |i: isize| -> f64 {
+                if closed {
+                    turn[i.rem_euclid(n as isize) as usize]
+                } else if i >= 0 && (i as usize) < n {
+                    turn[i as usize]
+                } else {
+                    1.0
+                }
+            };
+            // strictly sharper than the points before, at least as sharp as those after
+            nb(k - j) > t && nb(k + j) >= t
+        });
+        if sharpest {
+            out.push(pl[k as usize]);
+        }
+    }
+    out
+}
+
+/// Points on each side over which a polyline's turning angle is measured.
+const CORNER_REACH: usize = 2;
 
 /// The original surface `M0` as triangles, with its spatial index and border curves.
 #[derive(Debug, Clone)]

@@ -151,6 +151,16 @@ impl WorkMesh {
         }
     }
 
+    /// The border neighbours `(previous, next)` of border vertex `v` along its border loop.
+    pub fn border_neighbors(&self, v: u32) -> (u32, u32) {
+        let h = self.vhe[v as usize];
+        let mut last = h;
+        for g in self.outgoing(v) {
+            last = g;
+        }
+        (self.origin(prev(last)), self.dest(h))
+    }
+
     /// True if `a` and `b` are joined by an edge.
     pub fn adjacent(&self, a: u32, b: u32) -> bool {
         let mut last = INVALID;
@@ -334,6 +344,49 @@ impl WorkMesh {
         // twin that is symmetric but wrong).
         let (m, _) = self.to_quad_mesh()?;
         m.check_invariants()
+    }
+}
+
+/// The connectivity of a few faces and their corners, saved so that a tentative operation
+/// can be undone exactly (see [`WorkMesh::snapshot`]).
+#[derive(Debug, Clone)]
+pub(crate) struct Snapshot {
+    he: Vec<(u32, u32, u32)>,
+    vhe: Vec<(u32, u32)>,
+}
+
+impl Snapshot {
+    /// Puts the saved half-edges and vertex half-edges back.
+    pub fn restore(&self, m: &mut WorkMesh) {
+        for &(g, v, t) in &self.he {
+            m.hv[g as usize] = v;
+            m.twin[g as usize] = t;
+        }
+        for &(v, h) in self.vhe.iter().rev() {
+            m.vhe[v as usize] = h;
+        }
+    }
+}
+
+impl WorkMesh {
+    /// Saves the half-edges of `faces`, the twins pointing into them and the outgoing
+    /// half-edges of their corners: everything an operation that rewrites only these faces
+    /// (a rotation) can change.
+    pub(crate) fn snapshot(&self, faces: &[u32]) -> Snapshot {
+        let mut he = Vec::with_capacity(faces.len() * 6);
+        let mut vhe = Vec::with_capacity(faces.len() * 4);
+        for &f in faces {
+            for g in 4 * f..4 * f + 4 {
+                he.push((g, self.hv[g as usize], self.twin[g as usize]));
+                let t = self.twin[g as usize];
+                if t != INVALID && !faces.contains(&face_of(t)) {
+                    he.push((t, self.hv[t as usize], self.twin[t as usize]));
+                }
+                let v = self.hv[g as usize];
+                vhe.push((v, self.vhe[v as usize]));
+            }
+        }
+        Snapshot { he, vhe }
     }
 }
 

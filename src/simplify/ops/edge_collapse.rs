@@ -13,52 +13,15 @@
 //! refused after the rotation, the rotation is undone exactly (from a snapshot of the touched
 //! slots) and nothing is recorded.
 
-use super::super::work::{face_of, step, WorkMesh};
+use super::super::work::{face_of, WorkMesh};
 use super::diagonal_collapse::{check_collapse_diagonal, DiagonalPlan};
 use super::vertex_rotate::{check_rotate_vertex, rotate_vertex, VertexRotatePlan};
 use super::Reject;
-use crate::mesh::INVALID;
 use crate::oplog::Rewrite;
 
-/// Half-edges and vertices an edge collapse may touch, saved to undo the rotation.
-struct Snapshot {
-    he: Vec<(u32, u32, u32)>,
-    vhe: Vec<(u32, u32)>,
-}
-
-impl Snapshot {
-    fn take(m: &WorkMesh, rot: &VertexRotatePlan) -> Snapshot {
-        let mut he = Vec::with_capacity(rot.fan.len() * 6);
-        let mut vhe = vec![(rot.v, m.vhe[rot.v as usize])];
-        for &h in &rot.fan {
-            for i in 0..4 {
-                let g = step(h, i);
-                he.push((g, m.hv[g as usize], m.twin[g as usize]));
-                let t = m.twin[g as usize];
-                if t != INVALID && !rot.fan.iter().any(|&x| face_of(x) == face_of(t)) {
-                    he.push((t, m.hv[t as usize], m.twin[t as usize]));
-                }
-            }
-            for v in [m.dest(h), m.origin(step(h, 2))] {
-                vhe.push((v, m.vhe[v as usize]));
-            }
-        }
-        Snapshot { he, vhe }
-    }
-
-    fn restore(&self, m: &mut WorkMesh) {
-        for &(g, v, t) in &self.he {
-            m.hv[g as usize] = v;
-            m.twin[g as usize] = t;
-        }
-        for &(v, h) in self.vhe.iter().rev() {
-            m.vhe[v as usize] = h;
-        }
-    }
-}
-
 /// Cheap pre-check of the collapse of the edge of `h` by rotation around `origin(h)`: the
-/// rotation must be legal (the far endpoint may become a doublet, since it is merged next).
+/// rotation must be legal, except that spoke ends may become doublets (the far endpoint is
+/// merged next, and cleaning removes the others).
 pub(crate) fn check_collapse_edge(m: &WorkMesh, h: u32) -> Result<VertexRotatePlan, Reject> {
     if !m.face_alive(face_of(h)) {
         return Err(Reject::Dead);
@@ -66,7 +29,7 @@ pub(crate) fn check_collapse_edge(m: &WorkMesh, h: u32) -> Result<VertexRotatePl
     if m.is_border_he(h) {
         return Err(Reject::Border);
     }
-    check_rotate_vertex(m, m.origin(h), Some(m.dest(h)))
+    check_rotate_vertex(m, m.origin(h), true)
 }
 
 /// Rotates around `origin(h)` and checks the diagonal collapse that completes the edge
@@ -78,7 +41,8 @@ pub(crate) fn begin_collapse_edge(
     rot: &VertexRotatePlan,
 ) -> Result<(Rewrite, DiagonalPlan), Reject> {
     debug_assert!(rot.fan.contains(&h));
-    let snap = Snapshot::take(m, rot);
+    let faces: Vec<u32> = rot.fan.iter().map(|&g| face_of(g)).collect();
+    let snap = m.snapshot(&faces);
     let rec = rotate_vertex(m, rot);
     // The rotated quad in h's slot is (a, q, b, q') with a at h's corner.
     match check_collapse_diagonal(m, h) {
@@ -120,7 +84,8 @@ mod tests {
             let mut m = m0.clone();
             let Ok(rot) = check_collapse_edge(&m, h) else { continue };
             // the undo path: rotate, restore, compare
-            let snap = Snapshot::take(&m, &rot);
+            let faces: Vec<u32> = rot.fan.iter().map(|&g| face_of(g)).collect();
+            let snap = m.snapshot(&faces);
             rotate_vertex(&mut m, &rot);
             assert_ne!(m, m0);
             snap.restore(&mut m);

@@ -23,9 +23,11 @@ pub(crate) struct VertexRotatePlan {
     pub fan: Vec<u32>,
 }
 
-/// Checks the rotation around `v`. `allow_doublet_at` names one spoke end that may be left
-/// with valence 2 (used by the edge collapse, which merges it right after).
-pub(crate) fn check_rotate_vertex(m: &WorkMesh, v: u32, allow_doublet_at: Option<u32>) -> Result<VertexRotatePlan, Reject> {
+/// Checks the rotation around `v`. Each spoke end loses an edge; unless `doublets_ok`, a
+/// spoke end of interior valence 3 (which would become a doublet) refuses the rotation. The
+/// edge collapse passes `true`: it merges one spoke end right after, and the cleaning step
+/// removes any other doublet the rotation leaves.
+pub(crate) fn check_rotate_vertex(m: &WorkMesh, v: u32, doublets_ok: bool) -> Result<VertexRotatePlan, Reject> {
     if !m.vertex_alive(v) {
         return Err(Reject::Dead);
     }
@@ -45,7 +47,7 @@ pub(crate) fn check_rotate_vertex(m: &WorkMesh, v: u32, allow_doublet_at: Option
             return Err(Reject::WouldDuplicateEdge);
         }
         q.push(qi);
-        if Some(p) != allow_doublet_at {
+        if !doublets_ok {
             let border = m.is_border_vertex(p);
             if m.valence(p) <= if border { 2 } else { 3 } {
                 return Err(Reject::WouldLowerValence);
@@ -102,13 +104,13 @@ mod tests {
     fn rotating_twice_restores_the_faces() {
         let mut m = work_grid(4, 4);
         let orig: Vec<[u32; 4]> = (0..16).map(|f| m.quad(f)).collect();
-        let p = check_rotate_vertex(&m, 12, None).unwrap();
+        let p = check_rotate_vertex(&m, 12, false).unwrap();
         let r = rotate_vertex(&mut m, &p);
         m.check(false).unwrap();
         assert_eq!(r.faces.len(), 4);
         assert_eq!(m.valence(12), 4);
         assert!(m.adjacent(12, 18) && !m.adjacent(12, 13));
-        let p = check_rotate_vertex(&m, 12, None).unwrap();
+        let p = check_rotate_vertex(&m, 12, false).unwrap();
         rotate_vertex(&mut m, &p);
         m.check(false).unwrap();
         let mut now: Vec<Vec<u32>> = (0..16).map(|f| canonical(m.quad(f))).collect();
@@ -121,7 +123,7 @@ mod tests {
     #[test]
     fn border_vertices_do_not_rotate() {
         let m = work_grid(3, 3);
-        assert_eq!(check_rotate_vertex(&m, 1, None).unwrap_err(), Reject::Border);
+        assert_eq!(check_rotate_vertex(&m, 1, false).unwrap_err(), Reject::Border);
     }
 
     /// Rotation of the corners so the smallest vertex comes first.
