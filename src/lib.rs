@@ -7,5 +7,6 @@
 #![deny(unsafe_code)]
 
 pub mod mesh;
+pub mod render;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};

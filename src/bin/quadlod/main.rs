@@ -3,6 +3,8 @@
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
 mod progress;
+mod render;
+mod stub_io;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,7 +25,10 @@ struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
-enum Command {}
+enum Command {
+    /// Draw meshes to a PNG picture (several meshes: a labelled sheet with one shared camera).
+    Render(render::RenderArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -37,6 +42,7 @@ fn main() -> ExitCode {
             let _ = &ctx;
             Ok(())
         }
+        Some(Command::Render(args)) => render::run(args, ctx.quiet),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
