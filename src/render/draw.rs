@@ -2,10 +2,11 @@
 //! valence dots.
 
 use super::camera::{Camera, Projected};
-use super::raster::{coverage_u8, stroke_segment, Samples, Vertex};
+use super::raster::{coverage_u8, stroke_bbox, stroke_segment, triangle_bbox, Bins, Samples, TileGrid, Vertex};
 use super::scene::{Edge, Scene, ValenceClass, NO_FACE};
 use super::{Image, RenderOptions};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// Lighting: ambient + two-sided headlight + a key light from the upper left. The sum
 /// reaches 1 on faces facing the camera and the key light, and never goes below
@@ -46,10 +47,39 @@ const OVERLAY_WIDTH_FACTOR: f64 = 2.0;
 /// for valence below 4, warm above.
 pub(crate) const VALENCE_COLORS: [[u8; 3]; 4] = [[250, 200, 20], [30, 100, 235], [225, 35, 35], [150, 40, 190]];
 
+/// Output pixels per tile side: 32 px at 3×3 supersampling is 96² samples, about 90 KB of
+/// buffers, which stays in L2 cache.
+const TILE_PX: usize = 32;
+
+/// A visible irregular vertex: view depth, vertex, class.
+type Dot = (f64, u32, ValenceClass);
+
+/// Everything the tiles share, read-only.
+struct Frame<'a> {
+    scene: &'a Scene<'a>,
+    /// The camera on the sample grid.
+    cam: &'a Camera,
+    opts: &'a RenderOptions,
+    ss: usize,
+    proj: Vec<Projected>,
+    verts: Vec<Vertex>,
+    face_rgb: Vec<[f32; 3]>,
+    tri_bins: Bins,
+    edge_bins: Bins,
+    half_w: f64,
+    facing: Vec<bool>,
+    interior_opacity: f32,
+    overlay: Vec<(Projected, Projected)>,
+    overlay_bins: Bins,
+    dots: Vec<(u32, ValenceClass)>,
+    dot_bins: Bins,
+    dot_tol: f64,
+}
+
 /// Draws `scene` through `cam` (fitted for the output grid) into a new image.
 pub(crate) fn draw(scene: &Scene, cam: &Camera, opts: &RenderOptions) -> Image {
     let ss = opts.supersample as usize;
-    let (w, h) = (opts.width as usize * ss, opts.height as usize * ss);
+    let grid = TileGrid::new(opts.width as usize * ss, opts.height as usize * ss, TILE_PX * ss);
     let cam_s = cam.scaled(ss as f64);
     let proj: Vec<Projected> = scene
         .mesh
@@ -58,34 +88,172 @@ pub(crate) fn draw(scene: &Scene, cam: &Camera, opts: &RenderOptions) -> Image {
         .zip(&scene.used)
         .map(|(&p, &u)| if u { cam_s.project(p) } else { Projected { x: f64::NAN, y: f64::NAN, depth: f64::NAN } })
         .collect();
-    let vertex = |v: u32| {
-        let p = proj[v as usize];
-        Vertex { x: p.x, y: p.y, inv_depth: (1.0 / p.depth) as f32 }
+    let verts: Vec<Vertex> =
+        proj.iter().map(|p| Vertex { x: p.x, y: p.y, inv_depth: (1.0 / p.depth) as f32 }).collect();
+    // Seen from outside (the fitted camera always is), a point of a back face of a closed,
+    // consistently oriented component is behind a front face of it: such faces, and edges
+    // between two of them, are never visible and are not drawn.
+    let facing = front_facing(scene, cam);
+    let hidden = |f: u32| {
+        let o = scene.orientation[f as usize];
+        o != 0 && facing[f as usize] != (o > 0)
     };
-
-    let mut s = Samples::new(w, h);
-    for &(t, f) in &scene.tris {
-        s.fill_triangle([vertex(t[0]), vertex(t[1]), vertex(t[2])], f);
-    }
+    let tri_bins = Bins::new(&grid, scene.tris.len(), |i| {
+        let (t, f) = scene.tris[i];
+        (!hidden(f)).then(|| triangle_bbox(&[verts[t[0] as usize], verts[t[1] as usize], verts[t[2] as usize]]))
+    });
 
     let width_px = edge_width_px(opts);
     let half_w = width_px * ss as f64 * 0.5;
-    if opts.edges {
-        let facing = front_facing(scene, cam);
-        let opacity =
-            if opts.fade_dense_edges { interior_edge_opacity(scene, &proj, ss as f64, width_px) } else { 1.0 };
-        draw_edges(&mut s, scene, &proj, &cam_s, half_w, &facing, opacity as f32);
-    }
-    if !opts.overlay.is_empty() {
-        draw_overlay(&mut s, &opts.overlay, &cam_s, half_w * OVERLAY_WIDTH_FACTOR);
-    }
+    let xy = |p: &Projected| (p.x, p.y);
+    let (edge_bins, interior_opacity) = if opts.edges {
+        let bins = Bins::new(&grid, scene.edges.len(), |i| {
+            let e = scene.edges[i];
+            let culled = hidden(e.f0) && (e.f1 == NO_FACE || hidden(e.f1));
+            (!culled).then(|| stroke_bbox(xy(&proj[e.a as usize]), xy(&proj[e.b as usize]), half_w))
+        });
+        let fade = if opts.fade_dense_edges { interior_edge_opacity(scene, &proj, ss as f64, width_px) } else { 1.0 };
+        (bins, fade as f32)
+    } else {
+        (Bins::default(), 1.0)
+    };
 
-    let face_rgb = shade_faces(scene, cam, opts.surface_color);
-    let mut img = resolve(&s, ss, &face_rgb, opts);
-    if opts.valence {
-        draw_valence_dots(&mut img, &s, scene, &proj, &cam_s, ss, width_px, opts.edge_color);
+    let overlay: Vec<(Projected, Projected)> = opts
+        .overlay
+        .iter()
+        .flat_map(|line| line.windows(2))
+        .filter(|seg| seg[0].is_finite() && seg[1].is_finite())
+        .map(|seg| (cam_s.project(seg[0]), cam_s.project(seg[1])))
+        .filter(|(a, b)| a.depth > 0.0 && b.depth > 0.0)
+        .collect();
+    let overlay_half_w = half_w * OVERLAY_WIDTH_FACTOR;
+    let overlay_bins =
+        Bins::new(&grid, overlay.len(), |i| Some(stroke_bbox(xy(&overlay[i].0), xy(&overlay[i].1), overlay_half_w)));
+
+    let dot_radius = (DOT_RADIUS_WIDTHS * width_px).max(MIN_DOT_RADIUS_PX);
+    let dots = if opts.valence { scene.irregular_vertices() } else { Vec::new() };
+    let dot_bins = Bins::new(&grid, dots.len(), |i| {
+        let p = proj[dots[i].0 as usize];
+        Some([p.x, p.y, p.x, p.y])
+    });
+
+    let frame = Frame {
+        scene,
+        cam: &cam_s,
+        opts,
+        ss,
+        face_rgb: shade_faces(scene, cam, opts.surface_color),
+        proj,
+        verts,
+        tri_bins,
+        edge_bins,
+        half_w,
+        facing,
+        interior_opacity,
+        overlay,
+        overlay_bins,
+        dots,
+        dot_bins,
+        dot_tol: DEPTH_TOLERANCE_WIDTHS * dot_radius * ss as f64,
+    };
+
+    let mut img = Image::new(opts.width, opts.height, [0; 4]);
+    let band_bytes = 4 * opts.width as usize * TILE_PX;
+    let visible_dots: Vec<Vec<Dot>> = img
+        .pixels_mut()
+        .par_chunks_mut(band_bytes)
+        .enumerate()
+        .map_init(
+            || None::<Samples>,
+            |buf, (ty, out)| {
+                let mut dots = Vec::new();
+                for tx in 0..grid.nx {
+                    let rect = grid.rect(tx, ty);
+                    let s = match buf {
+                        Some(s) => {
+                            s.reset(rect);
+                            s
+                        }
+                        None => buf.insert(Samples::new(rect)),
+                    };
+                    draw_tile(&frame, s, ty * grid.nx + tx, out, &mut dots);
+                }
+                dots
+            },
+        )
+        .collect();
+
+    let mut dots: Vec<Dot> = visible_dots.into_iter().flatten().collect();
+    // Far dots first so near ones overlap them; ties by vertex id keep it deterministic.
+    dots.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    let outline = opts.edge_color.map(f32::from);
+    for (_, v, class) in dots {
+        let p = frame.proj[v as usize];
+        let (x, y) = (p.x / ss as f64, p.y / ss as f64);
+        disc(&mut img, x, y, dot_radius, outline);
+        disc(&mut img, x, y, dot_radius - DOT_OUTLINE_PX, VALENCE_COLORS[class as usize].map(f32::from));
     }
     img
+}
+
+/// Draws tile `t` (buffers already reset to its rectangle) and resolves it into its
+/// output pixels in `band` (the image rows of its tile row); collects visible dots.
+fn draw_tile(fr: &Frame, s: &mut Samples, t: usize, band: &mut [u8], dots: &mut Vec<Dot>) {
+    let scene = fr.scene;
+    for &i in fr.tri_bins.tile(t) {
+        let (tri, f) = scene.tris[i as usize];
+        s.fill_triangle(tri.map(|v| fr.verts[v as usize]), f);
+    }
+    let rect = s.rect;
+    let Samples { inv_depth, face, edge, overlay, .. } = s;
+    // Visibility of a line sample over a surface that is not one of its faces: compare in
+    // 1/depth, where "z_line ≤ z_surf + tol · pixel_size(z_surf)" is
+    // "1/z_surf ≤ (1 + tol / focal) · 1/z_line".
+    let tol = DEPTH_TOLERANCE_WIDTHS * (2.0 * fr.half_w + 1.0);
+    let slack = (1.0 + tol * fr.cam.pixel_size_at(1.0)) as f32;
+    let reach = ENDPOINT_REACH_WIDTHS * 2.0 * fr.half_w + 1.0;
+    for &k in fr.edge_bins.tile(t) {
+        let Edge { a, b, f0, f1 } = scene.edges[k as usize];
+        let (pa, pb) = (fr.proj[a as usize], fr.proj[b as usize]);
+        let (iza, izb) = (1.0 / pa.depth, 1.0 / pb.depth);
+        let len = (pa.x - pb.x).hypot(pa.y - pb.y);
+        let contour = f1 == NO_FACE || fr.facing[f0 as usize] != fr.facing[f1 as usize];
+        let opacity = if contour { 1.0 } else { fr.interior_opacity };
+        let (ring_a, ring_b) = (scene.ring(a), scene.ring(b));
+        stroke_segment(rect, (pa.x, pa.y), (pb.x, pb.y), fr.half_w, |i, cov, t| {
+            let f = face[i];
+            let visible = f == NO_FACE || f == f0 || f == f1 || {
+                let iz_line = (iza + (izb - iza) * t) as f32;
+                inv_depth[i] <= slack * iz_line
+                    || (t * len <= reach && ring_a.contains(&f))
+                    || ((1.0 - t) * len <= reach && ring_b.contains(&f))
+            };
+            if visible {
+                edge[i] = edge[i].max(coverage_u8(cov * opacity));
+            }
+        });
+    }
+    let overlay_half_w = fr.half_w * OVERLAY_WIDTH_FACTOR;
+    let overlay_slack =
+        (1.0 + DEPTH_TOLERANCE_WIDTHS * (2.0 * overlay_half_w + 1.0) * fr.cam.pixel_size_at(1.0)) as f32;
+    for &k in fr.overlay_bins.tile(t) {
+        let (pa, pb) = fr.overlay[k as usize];
+        let (iza, izb) = (1.0 / pa.depth, 1.0 / pb.depth);
+        stroke_segment(rect, (pa.x, pa.y), (pb.x, pb.y), overlay_half_w, |i, cov, t| {
+            if face[i] == NO_FACE || inv_depth[i] <= overlay_slack * (iza + (izb - iza) * t) as f32 {
+                overlay[i] = overlay[i].max(coverage_u8(cov));
+            }
+        });
+    }
+    let dot_slack = (1.0 + fr.dot_tol * fr.cam.pixel_size_at(1.0)) as f32;
+    for &k in fr.dot_bins.tile(t) {
+        let (v, class) = fr.dots[k as usize];
+        let p = fr.proj[v as usize];
+        if vertex_visible(s, scene, p, v, dot_slack) {
+            dots.push((p.depth, v, class));
+        }
+    }
+    resolve_tile(fr, s, band);
 }
 
 /// The line width in output pixels: given, or 1.1 px per 1024 px of the shorter side, at
@@ -157,95 +325,35 @@ fn interior_edge_opacity(scene: &Scene, proj: &[Projected], ss: f64, width_px: f
     (MAX_EDGE_INK / ink).clamp(MIN_EDGE_OPACITY, 1.0)
 }
 
-/// Polygon edges with hidden-line removal (see the constants above for the rules).
-///
-/// Contour edges (between a front and a back face) and border edges are drawn opaque,
-/// the others with `opacity`.
-fn draw_edges(
-    s: &mut Samples,
-    scene: &Scene,
-    proj: &[Projected],
-    cam: &Camera,
-    half_w: f64,
-    facing: &[bool],
-    opacity: f32,
-) {
-    let (w, h) = (s.w, s.h);
-    let reach = ENDPOINT_REACH_WIDTHS * 2.0 * half_w + 1.0;
-    let tol = DEPTH_TOLERANCE_WIDTHS * (2.0 * half_w + 1.0);
-    let Samples { inv_depth, face, edge, .. } = s;
-    for &Edge { a, b, f0, f1 } in &scene.edges {
-        let (pa, pb) = (proj[a as usize], proj[b as usize]);
-        let (iza, izb) = (1.0 / pa.depth, 1.0 / pb.depth);
-        let len = (pa.x - pb.x).hypot(pa.y - pb.y);
-        let contour = f1 == NO_FACE || facing[f0 as usize] != facing[f1 as usize];
-        let opacity = if contour { 1.0 } else { opacity };
-        stroke_segment(w, h, (pa.x, pa.y), (pb.x, pb.y), half_w, |i, cov, t| {
-            let f = face[i];
-            let visible = f == NO_FACE || f == f0 || f == f1 || {
-                let z_line = 1.0 / (iza + (izb - iza) * t);
-                let z_surf = 1.0 / f64::from(inv_depth[i]);
-                z_line <= z_surf + tol * cam.pixel_size_at(z_surf)
-                    || (t * len <= reach && scene.face_has_vertex(f, a))
-                    || ((1.0 - t) * len <= reach && scene.face_has_vertex(f, b))
-            };
-            if visible {
-                let c = coverage_u8(cov * opacity);
-                edge[i] = edge[i].max(c);
-            }
-        });
-    }
-}
-
-/// Overlay polylines, depth-tested with the same tolerance as edges; non-finite points
-/// break a polyline.
-fn draw_overlay(s: &mut Samples, lines: &[Vec<DVec3>], cam: &Camera, half_w: f64) {
-    let (w, h) = (s.w, s.h);
-    let tol = DEPTH_TOLERANCE_WIDTHS * (2.0 * half_w + 1.0);
-    let Samples { inv_depth, face, overlay, .. } = s;
-    for line in lines {
-        for seg in line.windows(2) {
-            if !(seg[0].is_finite() && seg[1].is_finite()) {
-                continue;
-            }
-            let (pa, pb) = (cam.project(seg[0]), cam.project(seg[1]));
-            if !(pa.depth > 0.0 && pb.depth > 0.0) {
-                continue;
-            }
-            let (iza, izb) = (1.0 / pa.depth, 1.0 / pb.depth);
-            stroke_segment(w, h, (pa.x, pa.y), (pb.x, pb.y), half_w, |i, cov, t| {
-                let visible = face[i] == NO_FACE || {
-                    let z_line = 1.0 / (iza + (izb - iza) * t);
-                    let z_surf = 1.0 / f64::from(inv_depth[i]);
-                    z_line <= z_surf + tol * cam.pixel_size_at(z_surf)
-                };
-                if visible {
-                    overlay[i] = overlay[i].max(coverage_u8(cov));
-                }
-            });
-        }
-    }
-}
-
-/// Composites every sample (surface or background, then edges, then overlay, in
-/// premultiplied alpha) and box-filters `ss × ss` blocks into output pixels.
-fn resolve(s: &Samples, ss: usize, face_rgb: &[[f32; 3]], opts: &RenderOptions) -> Image {
-    let (ow, oh) = (opts.width as usize, opts.height as usize);
+/// Composites every sample of the tile (surface or background, then edges, then overlay,
+/// in premultiplied alpha) and box-filters `ss × ss` blocks into output pixels.
+fn resolve_tile(fr: &Frame, s: &Samples, band: &mut [u8]) {
+    let (ss, opts) = (fr.ss, fr.opts);
+    let ow = opts.width as usize;
     let bg_a = f32::from(opts.background[3]) / 255.0;
     let bg = [0, 1, 2].map(|k| f32::from(opts.background[k]) * bg_a);
     let edge_rgb = opts.edge_color.map(f32::from);
     let over_rgb = opts.overlay_color.map(f32::from);
     let inv_n = 1.0 / (ss * ss) as f32;
-    let mut img = Image::new(opts.width, opts.height, [0; 4]);
-    let px = img.pixels_mut();
-    for oy in 0..oh {
-        for ox in 0..ow {
+    let r = s.rect;
+    // Neighbouring samples mostly show the same face: cache its colour (the face table is
+    // large and, for meshes whose face order is not spatial, read at random).
+    let (mut last_face, mut last_rgb) = (NO_FACE, bg);
+    for ly in 0..r.h / ss {
+        for lx in 0..r.w / ss {
             let mut acc = [0f32; 4];
             for sy in 0..ss {
-                let row = (oy * ss + sy) * s.w + ox * ss;
+                let row = (ly * ss + sy) * r.w + lx * ss;
                 for i in row..row + ss {
                     let f = s.face[i];
-                    let (mut c, mut a) = if f == NO_FACE { (bg, bg_a) } else { (face_rgb[f as usize], 1.0) };
+                    let (mut c, mut a) = if f == NO_FACE {
+                        (bg, bg_a)
+                    } else {
+                        if f != last_face {
+                            (last_face, last_rgb) = (f, fr.face_rgb[f as usize]);
+                        }
+                        (last_rgb, 1.0)
+                    };
                     for (cov, rgb) in [(s.edge[i], &edge_rgb), (s.overlay[i], &over_rgb)] {
                         if cov > 0 {
                             let k = f32::from(cov) / 255.0;
@@ -257,72 +365,34 @@ fn resolve(s: &Samples, ss: usize, face_rgb: &[[f32; 3]], opts: &RenderOptions) 
                 }
             }
             let a = acc[3] * inv_n;
-            let o = 4 * (oy * ow + ox);
+            let o = 4 * (ly * ow + r.x0 / ss + lx);
             if a > 0.0 {
                 for k in 0..3 {
-                    px[o + k] = (acc[k] / acc[3]).round().clamp(0.0, 255.0) as u8;
+                    band[o + k] = (acc[k] / acc[3]).round().clamp(0.0, 255.0) as u8;
                 }
             }
-            px[o + 3] = (a * 255.0).round().clamp(0.0, 255.0) as u8;
+            band[o + 3] = (a * 255.0).round().clamp(0.0, 255.0) as u8;
         }
     }
-    img
 }
 
-/// Dots on the visible irregular vertices, far ones first.
-fn draw_valence_dots(
-    img: &mut Image,
-    s: &Samples,
-    scene: &Scene,
-    proj: &[Projected],
-    cam: &Camera,
-    ss: usize,
-    width_px: f64,
-    outline: [u8; 3],
-) {
-    let radius = (DOT_RADIUS_WIDTHS * width_px).max(MIN_DOT_RADIUS_PX);
-    let tol = DEPTH_TOLERANCE_WIDTHS * radius * ss as f64;
-    let mut dots: Vec<(f64, u32, ValenceClass)> = scene
-        .irregular_vertices()
-        .into_iter()
-        .filter(|&(v, _)| vertex_visible(s, scene, proj[v as usize], v, cam, tol))
-        .map(|(v, c)| (proj[v as usize].depth, v, c))
-        .collect();
-    dots.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    let outline = img_color(&outline);
-    for (_, v, class) in dots {
-        let p = proj[v as usize];
-        let (x, y) = (p.x / ss as f64, p.y / ss as f64);
-        let fill = img_color(&VALENCE_COLORS[class as usize]);
-        disc(img, x, y, radius, outline);
-        disc(img, x, y, radius - DOT_OUTLINE_PX, fill);
-    }
-}
-
-fn img_color(c: &[u8; 3]) -> [f32; 3] {
-    c.map(f32::from)
-}
-
-/// Whether vertex `v` (projected to `p` on the sample grid) is visible: some sample around
-/// it shows one of its faces, the background, or a surface not nearer than the tolerance.
-fn vertex_visible(s: &Samples, scene: &Scene, p: Projected, v: u32, cam: &Camera, tol: f64) -> bool {
-    if !(p.x.is_finite() && p.y.is_finite()) {
-        return false;
-    }
+/// Whether vertex `v` (projected to `p` on the sample grid) is visible: one of the samples
+/// around it in this tile shows one of its faces, the background, or a surface not nearer
+/// than the tolerance (`slack` in 1/depth, as for edges).
+fn vertex_visible(s: &Samples, scene: &Scene, p: Projected, v: u32, slack: f32) -> bool {
+    let r = s.rect;
     let (cx, cy) = (p.x.floor() as i64, p.y.floor() as i64);
+    let iz = (1.0 / p.depth) as f32;
+    let ring = scene.ring(v);
     for dy in -1..=1 {
         for dx in -1..=1 {
-            let (x, y) = (cx + dx, cy + dy);
-            if x < 0 || y < 0 || x >= s.w as i64 || y >= s.h as i64 {
+            let (x, y) = (cx + dx - r.x0 as i64, cy + dy - r.y0 as i64);
+            if x < 0 || y < 0 || x >= r.w as i64 || y >= r.h as i64 {
                 continue;
             }
-            let i = y as usize * s.w + x as usize;
+            let i = y as usize * r.w + x as usize;
             let f = s.face[i];
-            if f == NO_FACE || scene.face_has_vertex(f, v) {
-                return true;
-            }
-            let z_surf = 1.0 / f64::from(s.inv_depth[i]);
-            if p.depth <= z_surf + tol * cam.pixel_size_at(z_surf) {
+            if f == NO_FACE || ring.contains(&f) || s.inv_depth[i] <= slack * iz {
                 return true;
             }
         }

@@ -183,7 +183,9 @@ mod tests {
         assert_eq!(text_width("ab", 3), 33);
         // Clipped at the border without panicking; unknown characters draw as '?'.
         let mut small = Image::new(4, 4, [255; 4]);
-        draw_text(&mut small, "é", 1, 1, 5, [0, 0, 0, 255]);
-        assert!(ink(&small) > 0);
+        draw_text(&mut small, "é", 0, 0, 1, [0, 0, 0, 255]);
+        // The rows of '?' clipped to 4 x 4: .###, #..., ...., ...#
+        assert_eq!(ink(&small), 3 + 1 + 0 + 1);
+        draw_text(&mut small, "wide text", 2, 2, 7, [0, 0, 0, 255]);
     }
 }

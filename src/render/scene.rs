@@ -48,6 +48,14 @@ pub(crate) struct Scene<'a> {
     pub(crate) edges: Vec<Edge>,
     /// True for vertices used by at least one drawable face.
     pub(crate) used: Vec<bool>,
+    /// Per face: +1 if it belongs to a closed, consistently oriented component whose signed
+    /// volume is positive (normals point out), -1 if negative (normals point in), 0 if
+    /// unknown (open, non-manifold, inconsistent or flat component; skipped faces).
+    pub(crate) orientation: Vec<i8>,
+    /// Drawable faces around each vertex (CSR: `ring_faces[ring_starts[v]..ring_starts[v + 1]]`),
+    /// in face order.
+    ring_starts: Vec<u32>,
+    ring_faces: Vec<u32>,
 }
 
 impl<'a> Scene<'a> {
@@ -59,7 +67,8 @@ impl<'a> Scene<'a> {
         let mut normals = vec![DVec3::ZERO; fc];
         let mut centroids = vec![DVec3::ZERO; fc];
         let mut used = vec![false; n];
-        let mut half: Vec<(u32, u32, u32)> = Vec::with_capacity(mesh.corners.len());
+        // (min, max, face, traversed from max to min)
+        let mut half: Vec<(u32, u32, u32, bool)> = Vec::with_capacity(mesh.corners.len());
         for f in 0..fc {
             let Some(face) = checked_face(mesh, f) else { continue };
             let p = |i: usize| mesh.positions[face[i] as usize];
@@ -90,34 +99,93 @@ impl<'a> Scene<'a> {
                 let (a, b) = (face[i], face[(i + 1) % k]);
                 used[a as usize] = true;
                 if a != b {
-                    half.push((a.min(b), a.max(b), fid));
+                    half.push((a.min(b), a.max(b), fid, a > b));
                 }
             }
         }
         half.sort_unstable();
         let mut edges: Vec<Edge> = Vec::with_capacity(half.len() / 2 + 1);
-        for &(a, b, f) in &half {
-            match edges.last_mut() {
-                Some(e) if e.a == a && e.b == b => {
-                    if e.f1 == NO_FACE && e.f0 != f {
-                        e.f1 = f;
-                    }
-                }
-                _ => edges.push(Edge { a, b, f0: f, f1: NO_FACE }),
+        // Union-find over faces sharing an edge; a component is "sealed" when each of its
+        // edges has exactly two uses, in opposite directions, by two different faces.
+        let mut parent: Vec<u32> = (0..fc as u32).collect();
+        let mut unsealed = vec![false; fc];
+        for group in half.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+            let (a, b, f, _) = group[0];
+            let f1 = group.iter().map(|h| h.2).find(|&g| g != f).unwrap_or(NO_FACE);
+            edges.push(Edge { a, b, f0: f, f1 });
+            let sealed = group.len() == 2 && group[0].3 != group[1].3 && f1 != NO_FACE;
+            for h in group {
+                union(&mut parent, f, h.2);
+            }
+            if !sealed {
+                unsealed[f as usize] = true;
             }
         }
-        Scene { mesh, tris, normals, centroids, edges, used }
+        let mut volume = vec![0.0f64; fc];
+        for &(t, f) in &tris {
+            let p = t.map(|v| mesh.positions[v as usize]);
+            volume[find(&mut parent, f) as usize] += p[0].dot(p[1].cross(p[2]));
+        }
+        for f in 0..fc {
+            let r = find(&mut parent, f as u32) as usize;
+            if unsealed[f] {
+                unsealed[r] = true;
+            }
+        }
+        let orientation: Vec<i8> = (0..fc)
+            .map(|f| {
+                let r = find(&mut parent, f as u32) as usize;
+                let v = volume[r];
+                if unsealed[r] || checked_face(mesh, f).is_none() || v == 0.0 || !v.is_finite() {
+                    0
+                } else if v > 0.0 {
+                    1
+                } else {
+                    -1
+                }
+            })
+            .collect();
+        // Vertex rings by counting sort over the (a, b, f) list would miss repeated
+        // corners; build from the faces directly (each face once per distinct corner).
+        let mut ring_starts = vec![0u32; n + 1];
+        let mut drawable = Vec::with_capacity(fc);
+        for f in 0..fc {
+            if let Some(face) = checked_face(mesh, f) {
+                drawable.push(f);
+                for (i, &v) in face.iter().enumerate() {
+                    if !face[..i].contains(&v) {
+                        ring_starts[v as usize + 1] += 1;
+                    }
+                }
+            }
+        }
+        for v in 0..n {
+            ring_starts[v + 1] += ring_starts[v];
+        }
+        let mut ring_faces = vec![0u32; ring_starts[n] as usize];
+        let mut next = ring_starts.clone();
+        for &f in &drawable {
+            let face = mesh.face(f);
+            for (i, &v) in face.iter().enumerate() {
+                if !face[..i].contains(&v) {
+                    ring_faces[next[v as usize] as usize] = f as u32;
+                    next[v as usize] += 1;
+                }
+            }
+        }
+        Scene { mesh, tris, normals, centroids, edges, used, orientation, ring_starts, ring_faces }
+    }
+
+    /// The drawable faces that have `v` as a corner, in face order.
+    #[inline]
+    pub(crate) fn ring(&self, v: u32) -> &[u32] {
+        let v = v as usize;
+        &self.ring_faces[self.ring_starts[v] as usize..self.ring_starts[v + 1] as usize]
     }
 
     /// Positions of the vertices used by drawable faces (what the camera is fitted to).
     pub(crate) fn used_points(&self) -> impl Iterator<Item = &DVec3> + Clone + '_ {
         self.mesh.positions.iter().zip(&self.used).filter_map(|(p, &u)| u.then_some(p))
-    }
-
-    /// True if face `f` has `v` as a corner.
-    #[inline]
-    pub(crate) fn face_has_vertex(&self, f: u32, v: u32) -> bool {
-        self.mesh.face(f as usize).contains(&v)
     }
 
     /// The irregular vertices and their class, in vertex order.
@@ -153,6 +221,23 @@ impl<'a> Scene<'a> {
                 Some((v as u32, class))
             })
             .collect()
+    }
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        let up = parent[parent[x as usize] as usize];
+        parent[x as usize] = up; // path halving
+        x = up;
+    }
+    x
+}
+
+/// Joins the sets of `a` and `b`, keeping the smaller root (deterministic).
+fn union(parent: &mut [u32], a: u32, b: u32) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra != rb {
+        parent[ra.max(rb) as usize] = ra.min(rb);
     }
 }
 
@@ -197,6 +282,48 @@ mod tests {
         assert_eq!((shared.f0, shared.f1), (0, 1));
         assert_eq!(s.edges.iter().filter(|e| e.f1 == NO_FACE).count(), 5);
         assert_eq!(s.tris.len(), 3);
+        assert_eq!((s.ring(0), s.ring(1), s.ring(4)), (&[0][..], &[0, 1][..], &[1][..]));
+    }
+
+    fn cube(flip_one: bool, open: bool) -> PolyMesh {
+        let p: Vec<DVec3> =
+            (0..8).map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64)).collect();
+        let mut faces = vec![
+            vec![0, 2, 3, 1],
+            vec![4, 5, 7, 6],
+            vec![0, 1, 5, 4],
+            vec![2, 6, 7, 3],
+            vec![0, 4, 6, 2],
+            vec![1, 3, 7, 5],
+        ];
+        if flip_one {
+            faces[0].reverse();
+        }
+        if open {
+            faces.pop();
+        }
+        PolyMesh::from_faces(p, &faces)
+    }
+
+    #[test]
+    fn orientation_is_known_only_for_sealed_components() {
+        assert_eq!(Scene::new(&cube(false, false)).orientation, vec![1; 6]);
+        let mut inward = cube(false, false);
+        inward.corners.reverse();
+        inward.starts = vec![0, 4, 8, 12, 16, 20, 24];
+        assert_eq!(Scene::new(&inward).orientation, vec![-1; 6]);
+        assert_eq!(Scene::new(&cube(true, false)).orientation, vec![0; 6]);
+        assert_eq!(Scene::new(&cube(false, true)).orientation, vec![0; 5]);
+        // Two components: an outward cube and an open one.
+        let mut two = cube(false, false);
+        let open = cube(false, true);
+        two.positions.extend(open.positions.iter().map(|p| *p + DVec3::X * 3.0));
+        for f in open.faces() {
+            let shifted: Vec<u32> = f.iter().map(|v| v + 8).collect();
+            two.push_face(&shifted);
+        }
+        let o = Scene::new(&two).orientation;
+        assert_eq!((&o[..6], &o[6..]), (&[1; 6][..], &[0; 5][..]));
     }
 
     #[test]
@@ -218,6 +345,7 @@ mod tests {
         assert_eq!(s.tris.len(), 1);
         assert_eq!(s.edges.len(), 3);
         assert_eq!(s.used_points().count(), 3);
+        assert_eq!((s.ring(0), s.ring(3)), (&[0][..], &[][..]));
     }
 
     #[test]
