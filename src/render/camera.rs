@@ -164,7 +164,7 @@ impl Camera {
     }
 
     /// Unit direction from `p` towards the camera.
-    pub(crate) fn to_eye(&self, p: DVec3) -> DVec3 {
+    pub(crate) fn dir_to_eye(&self, p: DVec3) -> DVec3 {
         (self.eye - p).normalize_or_zero()
     }
 

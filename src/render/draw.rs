@@ -272,7 +272,7 @@ fn shade_faces(scene: &Scene, cam: &Camera, base: [u8; 3]) -> Vec<[f32; 3]> {
         .iter()
         .zip(&scene.centroids)
         .map(|(&n, &c)| {
-            let to_eye = cam.to_eye(c);
+            let to_eye = cam.dir_to_eye(c);
             let n = n.normalize_or_zero();
             // Two-sided: a face seen from behind is lit as if it faced the camera; a
             // zero-area face (no normal) is lit like one facing the camera.
@@ -291,7 +291,7 @@ fn shade_faces(scene: &Scene, cam: &Camera, base: [u8; 3]) -> Vec<[f32; 3]> {
 
 /// Whether each face turns its front (Newell normal side) towards the camera.
 fn front_facing(scene: &Scene, cam: &Camera) -> Vec<bool> {
-    scene.normals.iter().zip(&scene.centroids).map(|(&n, &c)| n.dot(cam.to_eye(c)) > 0.0).collect()
+    scene.normals.iter().zip(&scene.centroids).map(|(&n, &c)| n.dot(cam.dir_to_eye(c)) > 0.0).collect()
 }
 
 /// Opacity of interior edges from the ink they would put on the surface (see

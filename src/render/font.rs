@@ -185,7 +185,7 @@ mod tests {
         let mut small = Image::new(4, 4, [255; 4]);
         draw_text(&mut small, "é", 0, 0, 1, [0, 0, 0, 255]);
         // The rows of '?' clipped to 4 x 4: .###, #..., ...., ...#
-        assert_eq!(ink(&small), 3 + 1 + 0 + 1);
+        assert_eq!(ink(&small), 5);
         draw_text(&mut small, "wide text", 2, 2, 7, [0, 0, 0, 255]);
     }
 }

@@ -59,9 +59,8 @@ impl TileGrid {
     /// box is not finite.
     fn tiles_of(&self, b: [f64; 4]) -> Option<[usize; 4]> {
         let [x_lo, y_lo, x_hi, y_hi] = b;
-        if !(x_lo <= x_hi && y_lo <= y_hi)
-            || !(x_lo.is_finite() && y_lo.is_finite() && x_hi.is_finite() && y_hi.is_finite())
-        {
+        let finite = x_lo.is_finite() && y_lo.is_finite() && x_hi.is_finite() && y_hi.is_finite();
+        if !(finite && x_lo <= x_hi && y_lo <= y_hi) {
             return None;
         }
         if x_hi < 0.0 || y_hi < 0.0 || x_lo >= self.w as f64 || y_lo >= self.h as f64 {
@@ -254,7 +253,7 @@ pub(crate) fn stroke_segment(
     mut visit: impl FnMut(usize, f32, f64),
 ) {
     let finite = a.0.is_finite() && a.1.is_finite() && b.0.is_finite() && b.1.is_finite();
-    if !finite || !(half_width > 0.0) {
+    if !finite || half_width.is_nan() || half_width <= 0.0 {
         return;
     }
     let reach = half_width + 0.5; // coverage reaches 0 at this distance

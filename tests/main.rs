@@ -1,0 +1,3 @@
+//! The single integration test binary (one binary links the crate once).
+
+mod render;
