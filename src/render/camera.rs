@@ -1,7 +1,7 @@
 //! The fixed camera: a perspective pinhole on a sphere around the scene, aimed by two angles
 //! and fitted to the points it must show.
 //!
-//! Conventions (world space, +Y up):
+//! Conventions (world space, +Y up; with [`UpAxis::Z`] read them in the frame (X, Z, −Y)):
 //! - the direction from the scene to the camera is
 //!   `d = (sin az · cos el, sin el, cos az · cos el)`: azimuth 0, elevation 0 looks down −Z
 //!   (the camera sits on +Z); positive azimuth moves the camera towards +X (counter-clockwise
@@ -15,6 +15,7 @@
 //! up to the margin. The perspective strength is therefore that of the nominal field of view,
 //! and the framing is tight whatever the view angles.
 
+use super::{UpAxis, View};
 use glam::DVec3;
 
 /// A fitted pinhole camera producing screen coordinates in some pixel grid.
@@ -52,16 +53,21 @@ impl Camera {
     /// frame left empty on the tighter side.
     pub(crate) fn fit<'a>(
         points: impl Iterator<Item = &'a DVec3> + Clone,
-        azimuth_deg: f64,
-        elevation_deg: f64,
+        view: View,
+        up_axis: UpAxis,
         fov_y_deg: f64,
-        width: f64,
-        height: f64,
+        (width, height): (f64, f64),
         margin: f64,
     ) -> Camera {
-        let (az, el) = (azimuth_deg.to_radians(), elevation_deg.to_radians());
-        let back = DVec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos());
-        let right = DVec3::new(az.cos(), 0.0, -az.sin());
+        let (az, el) = (view.azimuth_deg.to_radians(), view.elevation_deg.to_radians());
+        // The formulas are written for +Y up; for +Z up they hold in the frame (X, Z, -Y),
+        // i.e. frame vector (x, y, z) is world (x, -z, y).
+        let to_world = |v: DVec3| match up_axis {
+            UpAxis::Y => v,
+            UpAxis::Z => DVec3::new(v.x, -v.z, v.y),
+        };
+        let back = to_world(DVec3::new(az.sin() * el.cos(), el.sin(), az.cos() * el.cos()));
+        let right = to_world(DVec3::new(az.cos(), 0.0, -az.sin()));
         let up = back.cross(right);
 
         let finite = points.filter(|p| p.is_finite());
@@ -186,7 +192,14 @@ mod tests {
     fn fitted_points_are_inside_the_frame_and_in_front() {
         let pts = cube_corners();
         for (az, el) in [(0.0, 0.0), (30.0, 20.0), (-135.0, 60.0), (90.0, 90.0), (10.0, -90.0)] {
-            let cam = Camera::fit(pts.iter(), az, el, 30.0, 200.0, 100.0, 0.1);
+            let cam = Camera::fit(
+                pts.iter(),
+                View { azimuth_deg: az, elevation_deg: el },
+                UpAxis::Y,
+                30.0,
+                (200.0, 100.0),
+                0.1,
+            );
             for &p in &pts {
                 let s = cam.project(p);
                 assert!(s.depth >= cam.near && cam.near > 0.0, "view {az},{el}: depth {}", s.depth);
@@ -198,21 +211,57 @@ mod tests {
     #[test]
     fn axes_follow_the_documented_convention() {
         let pts = cube_corners();
-        let cam = Camera::fit(pts.iter(), 0.0, 0.0, 30.0, 100.0, 100.0, 0.1);
+        let cam = Camera::fit(
+            pts.iter(),
+            View { azimuth_deg: 0.0, elevation_deg: 0.0 },
+            UpAxis::Y,
+            30.0,
+            (100.0, 100.0),
+            0.1,
+        );
         let (r, u, d) = cam.axes();
         assert!(r.abs_diff_eq(DVec3::X, 1e-12) && u.abs_diff_eq(DVec3::Y, 1e-12) && d.abs_diff_eq(DVec3::Z, 1e-12));
-        let cam = Camera::fit(pts.iter(), 90.0, 0.0, 30.0, 100.0, 100.0, 0.1);
+        let cam = Camera::fit(
+            pts.iter(),
+            View { azimuth_deg: 90.0, elevation_deg: 0.0 },
+            UpAxis::Y,
+            30.0,
+            (100.0, 100.0),
+            0.1,
+        );
         let (r, _, d) = cam.axes();
         assert!(d.abs_diff_eq(DVec3::X, 1e-12) && r.abs_diff_eq(-DVec3::Z, 1e-12));
-        let cam = Camera::fit(pts.iter(), 0.0, 90.0, 30.0, 100.0, 100.0, 0.1);
+        let cam = Camera::fit(
+            pts.iter(),
+            View { azimuth_deg: 0.0, elevation_deg: 90.0 },
+            UpAxis::Y,
+            30.0,
+            (100.0, 100.0),
+            0.1,
+        );
         let (_, u, d) = cam.axes();
         assert!(d.abs_diff_eq(DVec3::Y, 1e-12) && u.abs_diff_eq(-DVec3::Z, 1e-12));
+        // +Z up: the front view looks along +Y from the -Y side, image up +Z; azimuth 90
+        // puts the camera on +X.
+        let cam = Camera::fit(pts.iter(), View::FRONT, UpAxis::Z, 30.0, (100.0, 100.0), 0.1);
+        let (r, u, d) = cam.axes();
+        assert!(r.abs_diff_eq(DVec3::X, 1e-12) && u.abs_diff_eq(DVec3::Z, 1e-12) && d.abs_diff_eq(-DVec3::Y, 1e-12));
+        let cam = Camera::fit(
+            pts.iter(),
+            View { azimuth_deg: 90.0, elevation_deg: 0.0 },
+            UpAxis::Z,
+            30.0,
+            (100.0, 100.0),
+            0.1,
+        );
+        assert!(cam.axes().2.abs_diff_eq(DVec3::X, 1e-12));
     }
 
     #[test]
     fn no_finite_point_gives_a_usable_camera() {
         let pts = [DVec3::NAN, DVec3::INFINITY];
-        let cam = Camera::fit(pts.iter(), 0.0, 0.0, 30.0, 64.0, 64.0, 0.1);
+        let cam =
+            Camera::fit(pts.iter(), View { azimuth_deg: 0.0, elevation_deg: 0.0 }, UpAxis::Y, 30.0, (64.0, 64.0), 0.1);
         let s = cam.project(DVec3::ZERO);
         assert!(s.depth > 0.0 && (s.x - 32.0).abs() < 1e-9 && (s.y - 32.0).abs() < 1e-9);
     }

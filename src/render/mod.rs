@@ -26,7 +26,7 @@
 //! # How it draws
 //! - **Camera**: perspective, nominal vertical field of view [`RenderOptions::fov_y_deg`]
 //!   (30° by default: depth cues without visible distortion), aimed at the scene from
-//!   [`RenderOptions::view`], +Y up, and fitted so that the drawn geometry fills the frame
+//!   [`RenderOptions::view`], +Y (or [`RenderOptions::up`]) up, and fitted so that the drawn geometry fills the frame
 //!   up to [`RenderOptions::margin`]. See [`View`] for the angle convention.
 //! - **Surface**: every face is split into triangles for filling (quads along a diagonal
 //!   inside the quad, larger polygons as a fan) but shaded and outlined as one polygon.
@@ -51,8 +51,11 @@
 //! background (for a sheet: an empty cell with its label). Only invalid options are errors.
 //!
 //! # Cost
-//! Memory is about `10 · width · height · supersample²` bytes while drawing (94 MB at
-//! 1024² and 3×3). Time is linear in faces plus samples.
+//! The sample grid is drawn in tiles of 32 × 32 output pixels, each start to finish in
+//! buffers of about `10 · (32 · supersample)²` bytes (90 KB at 3×3) that stay in cache; tile
+//! rows run in parallel on the rayon pool. Beyond the image (4 bytes per pixel), memory is
+//! linear in the mesh. Time is linear in faces plus samples: a 180K-triangle mesh at
+//! 1024² and 3×3 takes about half a second on one core.
 
 mod camera;
 mod draw;
@@ -77,16 +80,19 @@ pub const MAX_SIDE: u32 = 16_384;
 /// Largest accepted supersampling factor.
 pub const MAX_SUPERSAMPLE: u32 = 4;
 /// Largest accepted number of samples (`width · height · supersample²`) of one picture:
-/// bounds the memory of one render to about 670 MB.
+/// bounds the work of one render (8192² pixels without supersampling, 4096² at 2×2).
 pub const MAX_SAMPLES: u64 = 1 << 26;
 
 /// Where the camera looks from.
 ///
-/// The camera sits in direction `(sin az · cos el, sin el, cos az · cos el)` from the scene
-/// (+Y up): azimuth 0 and elevation 0 look along −Z from the +Z side ([`View::FRONT`]);
-/// positive azimuth turns the camera towards +X (counter-clockwise seen from above, so the
-/// object appears to turn clockwise); positive elevation raises the camera to look down.
-/// Image up is the projection of +Y (at elevation ±90°, ∓Z).
+/// With +Y up ([`UpAxis::Y`]), the camera sits in direction
+/// `(sin az · cos el, sin el, cos az · cos el)` from the scene: azimuth 0 and elevation 0
+/// look along −Z from the +Z side ([`View::FRONT`]); positive azimuth turns the camera
+/// towards +X (counter-clockwise seen from above, so the object appears to turn clockwise);
+/// positive elevation raises the camera to look down. Image up is the projection of +Y (at
+/// elevation ±90°, ∓Z). With +Z up ([`UpAxis::Z`]) the same holds in the frame (X, Z, −Y):
+/// the front view looks along +Y from the −Y side, azimuth 90° puts the camera on +X,
+/// elevation raises it along +Z.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct View {
     /// Rotation about +Y in degrees.
@@ -107,6 +113,29 @@ impl Default for View {
     }
 }
 
+/// Which world axis points up in the picture (scans and graphics assets are usually +Y up,
+/// CAD parts +Z up).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UpAxis {
+    /// +Y up (default).
+    #[default]
+    Y,
+    /// +Z up.
+    Z,
+}
+
+/// How the cells of a sheet are framed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SheetCamera {
+    /// One camera fitted to the union of all meshes: cells are drawn at the same scale and
+    /// position, so levels of detail of one shape compare pixel for pixel (default).
+    #[default]
+    Shared,
+    /// Each cell's camera is fitted to its own mesh (same view angles): for comparing
+    /// different meshes.
+    PerMesh,
+}
+
 /// Settings of a picture. Start from [`RenderOptions::default`]; every default is a safe
 /// choice.
 #[derive(Debug, Clone, PartialEq)]
@@ -118,6 +147,8 @@ pub struct RenderOptions {
     pub height: u32,
     /// Camera direction (default: [`View::default`]).
     pub view: View,
+    /// The world axis that points up in the picture (default [`UpAxis::Y`]).
+    pub up: UpAxis,
     /// Nominal vertical field of view in degrees, in [1, 120] (default 30). It sets the
     /// strength of perspective; the framing is then fitted to the geometry.
     pub fov_y_deg: f64,
@@ -153,6 +184,9 @@ pub struct RenderOptions {
     pub overlay: Vec<Vec<DVec3>>,
     /// Overlay colour (default orange).
     pub overlay_color: [u8; 3],
+    /// Framing of the cells of a sheet (default [`SheetCamera::Shared`]); ignored by
+    /// [`render`].
+    pub sheet_camera: SheetCamera,
 }
 
 impl Default for RenderOptions {
@@ -161,6 +195,7 @@ impl Default for RenderOptions {
             width: 1024,
             height: 1024,
             view: View::default(),
+            up: UpAxis::Y,
             fov_y_deg: 30.0,
             margin: 0.04,
             supersample: 3,
@@ -173,6 +208,7 @@ impl Default for RenderOptions {
             valence: false,
             overlay: Vec::new(),
             overlay_color: [255, 120, 0],
+            sheet_camera: SheetCamera::Shared,
         }
     }
 }
@@ -233,8 +269,9 @@ pub fn render(mesh: &PolyMesh, opts: &RenderOptions) -> Result<Image, RenderErro
 /// bottom, each with its label in a band below it.
 ///
 /// Every cell is `opts.width × opts.height` plus the label band (about 3% of the cell
-/// height, at least 11 px) and all cells share one camera, fitted to the union of the meshes
-/// (and the overlay), so a LOD sequence is drawn at the same scale and position. `columns`
+/// height, at least 11 px). By default ([`SheetCamera::Shared`]) all cells share one camera,
+/// fitted to the union of the meshes (and the overlay), so a LOD sequence is drawn at the
+/// same scale and position; [`SheetCamera::PerMesh`] fits each cell to its mesh. `columns`
 /// larger than the number of items is reduced to it. Labels use a built-in 5×7 pixel font
 /// (printable ASCII; other characters show as `?`) and are clipped to the cell. Cells are
 /// drawn in parallel; the result does not depend on the thread count.
@@ -261,8 +298,14 @@ pub fn render_sheet(items: &[(String, &PolyMesh)], opts: &RenderOptions, columns
         return Err(RenderError::TooLarge { width: sheet_w, height: sheet_h, supersample: opts.supersample });
     }
     let scenes: Vec<Scene> = items.iter().map(|(_, m)| Scene::new(m)).collect();
-    let cam = fit_camera(&scenes, opts);
-    let cells: Vec<Image> = scenes.par_iter().map(|s| draw::draw(s, &cam, opts)).collect();
+    let shared = fit_camera(&scenes, opts);
+    let cells: Vec<Image> = scenes
+        .par_iter()
+        .map(|s| match opts.sheet_camera {
+            SheetCamera::Shared => draw::draw(s, &shared, opts),
+            SheetCamera::PerMesh => draw::draw(s, &fit_camera(std::slice::from_ref(s), opts), opts),
+        })
+        .collect();
 
     let mut sheet = Image::new(sheet_w as u32, sheet_h as u32, opts.background);
     let ink = [opts.edge_color[0], opts.edge_color[1], opts.edge_color[2], 255];
@@ -278,22 +321,20 @@ pub fn render_sheet(items: &[(String, &PolyMesh)], opts: &RenderOptions, columns
     Ok(sheet)
 }
 
-/// Font scale for labels of cells `height` pixels high: about 3% of the height.
+/// Font scale for labels of cells `height` pixels high: text about 2-3% of the height.
 fn label_scale(height: u32) -> u32 {
-    (height / 300).max(1)
+    ((height + 150) / 300).max(1)
 }
 
 /// One camera for all `scenes`, fitted to the points they draw plus the overlay.
 fn fit_camera(scenes: &[Scene], opts: &RenderOptions) -> Camera {
     let points = scenes.iter().flat_map(|s| s.used_points()).chain(opts.overlay.iter().flatten());
-    let View { azimuth_deg, elevation_deg } = opts.view;
     Camera::fit(
         points,
-        azimuth_deg,
-        elevation_deg,
+        opts.view,
+        opts.up,
         opts.fov_y_deg,
-        f64::from(opts.width),
-        f64::from(opts.height),
+        (f64::from(opts.width), f64::from(opts.height)),
         opts.margin,
     )
 }

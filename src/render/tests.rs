@@ -130,23 +130,35 @@ fn edges_are_dark_along_the_boundary_but_not_on_the_diagonal() {
 #[test]
 fn hidden_edges_of_a_cube_are_not_drawn() {
     // Head on, only the front face of the cube shows; the back face's edges project to a
-    // smaller square inside it and must stay hidden.
+    // smaller square inside it and must stay hidden. The closed cube is drawn with back
+    // faces culled; without its bottom face it is open, so hiding relies on the depth test.
     let cube = cuboid(DVec3::splat(-1.0), DVec3::splat(1.0));
-    let o = opts(200, 200);
-    let with = render(&cube, &o).unwrap();
-    let without = render(&cube, &RenderOptions { edges: false, ..o.clone() }).unwrap();
-    let (x0, y0, x1, y1) = ink_box(&without, WHITE).unwrap();
-    let interior = |img: &Image| -> Vec<[u8; 4]> {
-        (y0 + 4..=y1 - 4).flat_map(|y| (x0 + 4..=x1 - 4).map(move |x| (x, y))).map(|(x, y)| img.pixel(x, y)).collect()
+    let without_face = |gone: fn(&[u32]) -> bool| {
+        let faces: Vec<Vec<u32>> = cube.faces().filter(|f| !gone(f)).map(<[u32]>::to_vec).collect();
+        PolyMesh::from_faces(cube.positions.clone(), &faces)
     };
-    assert!(x1 - x0 > 150, "front face spans {x0}..{x1}");
-    assert_eq!(interior(&with), interior(&without), "an edge shows inside the front face");
-    // Control: without its front face the box shows the back edges there.
-    let faces: Vec<Vec<u32>> = cube.faces().filter(|f| !f.iter().all(|&v| v & 4 != 0)).map(<[u32]>::to_vec).collect();
-    let open = PolyMesh::from_faces(cube.positions.clone(), &faces);
-    assert_eq!(open.face_count(), 5);
-    let xray = render(&open, &o).unwrap();
-    let dark = interior(&xray).into_iter().filter(|&p| is_dark(p)).count();
+    let bottomless = without_face(|f| f.iter().all(|&v| v & 2 == 0));
+    let frontless = without_face(|f| f.iter().all(|&v| v & 4 != 0));
+    assert_eq!((bottomless.face_count(), frontless.face_count()), (5, 5));
+    let o = opts(200, 200);
+    for (name, m) in [("closed", &cube), ("bottomless", &bottomless)] {
+        let with = render(m, &o).unwrap();
+        let without = render(m, &RenderOptions { edges: false, ..o.clone() }).unwrap();
+        let (x0, y0, x1, y1) = ink_box(&without, WHITE).unwrap();
+        assert!(x1 - x0 > 150, "{name}: front face spans {x0}..{x1}");
+        let mut checked = 0;
+        for y in y0 + 4..=y1 - 4 {
+            for x in x0 + 4..=x1 - 4 {
+                assert_eq!(with.pixel(x, y), without.pixel(x, y), "{name}: an edge shows at ({x}, {y})");
+                checked += 1;
+            }
+        }
+        assert!(checked > 20_000);
+    }
+    // Control: without its front face the box shows the back edges inside the frame.
+    let xray = render(&frontless, &o).unwrap();
+    let dark =
+        (20..180).flat_map(|y| (20..180).map(move |x| (x, y))).filter(|&(x, y)| is_dark(xray.pixel(x, y))).count();
     assert!(dark > 100, "back edges not visible through the open side: {dark} dark pixels");
 }
 
@@ -177,6 +189,17 @@ fn azimuth_turns_the_camera_about_y_as_documented() {
     let top = render(&m, &RenderOptions { view: View { azimuth_deg: 0.0, elevation_deg: 90.0 }, ..o.clone() }).unwrap();
     let tilted = render(&map(&m, |p| DVec3::new(p.x, -p.z, p.y)), &o).unwrap();
     assert!(fraction_equal(&top, &tilted) > 0.99, "{}", fraction_equal(&top, &tilted));
+}
+
+#[test]
+fn z_up_views_read_the_convention_in_the_frame_x_z_minus_y() {
+    let m = bumpy_sphere(20);
+    let o = RenderOptions { view: View { azimuth_deg: 35.0, elevation_deg: 25.0 }, ..opts(120, 100) };
+    let z_up = render(&m, &RenderOptions { up: UpAxis::Z, ..o.clone() }).unwrap();
+    // World w is frame (w.x, w.z, -w.y): render the frame coordinates with +Y up.
+    let y_up = render(&map(&m, |w| DVec3::new(w.x, w.z, -w.y)), &o).unwrap();
+    assert!(fraction_equal(&z_up, &y_up) > 0.99, "{}", fraction_equal(&z_up, &y_up));
+    assert!(fraction_equal(&z_up, &render(&m, &o).unwrap()) < 0.9, "up axis had no effect");
 }
 
 #[test]
@@ -342,6 +365,20 @@ fn sheet_cells_share_one_camera() {
         (80..sheet.height()).flat_map(|y| (x0..x0 + 90).map(move |x| (x, y))).any(|(x, y)| is_dark(sheet.pixel(x, y)))
     };
     assert!(label_ink(0) && label_ink(90));
+}
+
+#[test]
+fn per_mesh_sheet_cameras_frame_each_mesh() {
+    let m = bumpy_sphere(12);
+    let half = map(&m, |p| p * 0.5 + DVec3::X * 7.0);
+    let o = RenderOptions { width: 90, height: 80, sheet_camera: SheetCamera::PerMesh, ..RenderOptions::default() };
+    let sheet = render_sheet(&[("a".into(), &m), ("b".into(), &half)], &o, 2).unwrap();
+    // Both cells show the same picture: the shape is the same, only size and place differ.
+    let same = (0..80)
+        .flat_map(|y| (0..90).map(move |x| (x, y)))
+        .filter(|&(x, y)| sheet.pixel(x, y) == sheet.pixel(x + 90, y))
+        .count();
+    assert!(same as f64 > 0.97 * 90.0 * 80.0, "{same}");
 }
 
 #[test]

@@ -4,7 +4,7 @@
 use crate::stub_io::read_mesh;
 
 use anyhow::{Context, Result};
-use quadlod::render::{render, render_sheet, RenderOptions, View};
+use quadlod::render::{render, render_sheet, RenderOptions, SheetCamera, UpAxis, View};
 use quadlod::PolyMesh;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -33,6 +33,10 @@ pub struct RenderArgs {
     /// above); positive elevation (up to 90) moves it up, looking down.
     #[arg(long, value_name = "AZ,EL", default_value = "30,20", value_parser = parse_view, allow_hyphen_values = true)]
     view: View,
+    /// The world axis that points up in the picture; with z, the view angles are read in
+    /// the frame (X, Z, -Y): azimuth 0 looks along +Y, elevation moves the camera up +Z.
+    #[arg(long, value_name = "AXIS", default_value = "y")]
+    up: Up,
     /// Picture size in pixels; for a sheet, the size of each cell (a label band is added
     /// below each cell).
     #[arg(long, value_name = "WxH", default_value = "1024x1024", value_parser = parse_size)]
@@ -44,6 +48,10 @@ pub struct RenderArgs {
     /// (border vertices count one more than their edges).
     #[arg(long)]
     valence: bool,
+    /// Fit each cell of a sheet to its own mesh instead of one camera for all (for
+    /// comparing different meshes rather than levels of detail of one).
+    #[arg(long)]
+    fit_each: bool,
     /// Cells per row of a sheet [default: the number of meshes, at most 4].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     columns: Option<u64>,
@@ -56,6 +64,15 @@ pub struct RenderArgs {
     /// Transparent background instead of white.
     #[arg(long)]
     transparent: bool,
+}
+
+/// `--up` values.
+#[derive(clap::ValueEnum, Clone, Copy, Debug)]
+enum Up {
+    /// +Y up (scans, graphics assets).
+    Y,
+    /// +Z up (CAD parts).
+    Z,
 }
 
 /// Runs the command.
@@ -72,11 +89,16 @@ pub fn run(args: RenderArgs, quiet: bool) -> Result<()> {
         width: args.size.0,
         height: args.size.1,
         view: args.view,
+        up: match args.up {
+            Up::Y => UpAxis::Y,
+            Up::Z => UpAxis::Z,
+        },
         edges: !args.no_edges,
         valence: args.valence,
         edge_width_px: args.edge_width,
         supersample: args.supersample,
         background: if args.transparent { [255, 255, 255, 0] } else { [255, 255, 255, 255] },
+        sheet_camera: if args.fit_each { SheetCamera::PerMesh } else { SheetCamera::Shared },
         ..RenderOptions::default()
     };
     let t = Instant::now();
