@@ -78,7 +78,7 @@ enum Up {
 /// Runs the command.
 pub fn run(args: RenderArgs, quiet: bool) -> Result<()> {
     let start = Instant::now();
-    let meshes: Vec<PolyMesh> = args.meshes.iter().map(|p| read_mesh(p)).collect::<Result<_>>()?;
+    let meshes: Vec<PolyMesh> = args.meshes.iter().map(|p| Ok(read_mesh(p)?)).collect::<Result<_>>()?;
     let read_s = start.elapsed().as_secs_f64();
     for (path, m) in args.meshes.iter().zip(&meshes) {
         if m.face_count() == 0 && !quiet {
