@@ -1,7 +1,7 @@
 //! Pictures of meshes: a small deterministic software rasterizer.
 //!
-//! [`render`] draws one [`PolyMesh`] and [`render_sheet`] draws several side by side through
-//! one shared camera (a LOD sequence stays comparable). The look is that of geometry
+//! [`render`] draws one [`PolyMesh`] and [`render_sheet`] draws several side by side,
+//! by default through one shared camera (a LOD sequence stays comparable). The look is that of geometry
 //! processing figures: a light, flat-shaded surface (one colour per face, from its Newell
 //! normal), the polygon edges as thin dark anti-aliased lines with hidden lines removed, and
 //! optionally dots on irregular vertices coloured by valence and overlay polylines.
@@ -26,23 +26,32 @@
 //! # How it draws
 //! - **Camera**: perspective, nominal vertical field of view [`RenderOptions::fov_y_deg`]
 //!   (30° by default: depth cues without visible distortion), aimed at the scene from
-//!   [`RenderOptions::view`], +Y (or [`RenderOptions::up`]) up, and fitted so that the drawn geometry fills the frame
-//!   up to [`RenderOptions::margin`]. See [`View`] for the angle convention.
+//!   [`RenderOptions::view`] with [`RenderOptions::up`] up, and fitted so that the drawn
+//!   geometry fills the frame up to [`RenderOptions::margin`]. See [`View`] for the angle
+//!   convention.
 //! - **Surface**: every face is split into triangles for filling (quads along a diagonal
 //!   inside the quad, larger polygons as a fan) but shaded and outlined as one polygon.
-//!   Lighting is two-sided: ambient, a headlight and a key light from the upper left.
+//!   Lighting is two-sided: ambient, a headlight and a key light from the upper left. Back
+//!   faces of closed, consistently oriented components (outward or inward) are culled:
+//!   seen from outside they are always hidden.
 //! - **Edges**: each polygon edge once, as a round-capped line of
 //!   [`RenderOptions::edge_width_px`] (by default 1.1 px per 1024 px of the shorter side).
 //!   A line sample is kept if it lies on the background, on one of the edge's own faces, on
 //!   a face around one of its endpoints close to that endpoint, or on a surface that is not
 //!   nearer than a small depth tolerance (a few line widths): hidden edges are hidden, and
-//!   grazing faces do not break their own edges. On dense meshes the edges fade (see
+//!   grazing faces do not break their own edges. Contour edges (between a front and a back
+//!   face) and border edges are always opaque; on dense meshes the other edges fade (see
 //!   [`RenderOptions::fade_dense_edges`]).
 //! - **Anti-aliasing**: everything is drawn on a grid [`RenderOptions::supersample`] times
 //!   finer in each direction and box-filtered; lines also get a one-sample coverage ramp.
 //! - **Determinism**: triangles are rasterized with integer edge functions (top-left rule,
 //!   1/256 sample precision) and everything runs in a fixed order, so equal inputs give
 //!   byte-identical images, whatever the thread count.
+//!
+//! Hand-written rather than built on a 2D library such as tiny-skia: the edge lines need a
+//! per-sample visibility test against this renderer's own depth and face-id buffers, which a
+//! 2D painter does not offer, and the rest (triangles, round-capped lines, box filter) is a
+//! few hundred lines.
 //!
 //! # Bad input
 //! `PolyMesh` is unchecked, so the renderer checks what it uses: faces with fewer than 3
