@@ -397,3 +397,43 @@ fn sheet_layout_and_errors() {
     // The unused sixth cell stays background.
     assert_eq!(s.pixel(45, s.height() - 5), WHITE);
 }
+
+mod garbage {
+    use super::*;
+    use proptest::prelude::*;
+
+    const VALUES: [f64; 9] = [0.0, 1.0, -1.0, 0.5, 1e-300, 1e300, -1e300, f64::NAN, f64::INFINITY];
+
+    fn mesh() -> impl Strategy<Value = PolyMesh> {
+        let coord = prop_oneof![4 => -2.0f64..2.0, 1 => prop::sample::select(VALUES.to_vec())];
+        let positions = prop::collection::vec((coord.clone(), coord.clone(), coord), 0..12);
+        let faces = prop::collection::vec(prop::collection::vec(0u32..14, 0..7), 0..10);
+        (positions, faces, any::<bool>()).prop_map(|(p, f, break_offsets)| {
+            let mut m = PolyMesh::from_faces(p.into_iter().map(|(x, y, z)| DVec3::new(x, y, z)).collect(), &f);
+            if break_offsets && m.starts.len() > 2 {
+                m.starts.swap(1, 2); // non-monotonic CSR offsets
+                m.starts.push(u32::MAX);
+            }
+            m
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        #[test]
+        fn garbage_meshes_never_panic(m in mesh(), az in -400.0f64..400.0, el in -90.0f64..=90.0, ss in 1u32..=2) {
+            let o = RenderOptions {
+                width: 24,
+                height: 17,
+                supersample: ss,
+                view: View { azimuth_deg: az, elevation_deg: el },
+                valence: true,
+                overlay: vec![m.positions.clone()],
+                ..RenderOptions::default()
+            };
+            let img = render(&m, &o).unwrap();
+            prop_assert_eq!((img.width(), img.height()), (24, 17));
+            render_sheet(&[("a".into(), &m), ("b".into(), &square())], &o, 2).unwrap();
+        }
+    }
+}
