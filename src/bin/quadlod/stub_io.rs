@@ -11,8 +11,13 @@ use glam::DVec3;
 use quadlod::PolyMesh;
 use std::path::Path;
 
-/// Reads a mesh by file extension.
-pub fn read_mesh(path: &Path) -> Result<PolyMesh> {
+/// Reads a mesh by file extension. The error is a plain `std::error::Error` naming the
+/// file, like `io::ReadError`, so callers convert it the same way.
+pub fn read_mesh(path: &Path) -> std::io::Result<PolyMesh> {
+    read_any(path).map_err(|e| std::io::Error::other(format!("{e:#}")))
+}
+
+fn read_any(path: &Path) -> Result<PolyMesh> {
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("").to_ascii_lowercase();
     match ext.as_str() {
