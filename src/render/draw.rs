@@ -8,10 +8,10 @@ use super::{Image, RenderOptions};
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// Lighting: ambient + two-sided headlight + a key light from the upper left. The sum
-/// reaches 1 on faces facing the camera and the key light, and never goes below
-/// `AMBIENT + HEADLIGHT · cos(80°)` on visible faces, so grazing faces stay light enough for
-/// their edges to read.
+/// Lighting: ambient + two-sided headlight + a key light from the upper left. A face turned
+/// to the camera gets 1.02 (colour channels are clamped at 255), a face at 80° from the view
+/// direction at least `AMBIENT + HEADLIGHT · cos 80°` ≈ 0.48, so grazing faces stay light
+/// enough for their edges to read, and the key light separates faces of equal slope.
 const AMBIENT: f64 = 0.40;
 const HEADLIGHT: f64 = 0.45;
 const KEY: f64 = 0.28;
@@ -43,8 +43,8 @@ const DOT_OUTLINE_PX: f64 = 0.9;
 /// Overlay polylines are this much wider than polygon edges.
 const OVERLAY_WIDTH_FACTOR: f64 = 2.0;
 
-/// Colors of the valence classes (valence 2-, 3, 5, 6+), as in quad meshing papers: cold
-/// for valence below 4, warm above.
+/// Colours of the valence classes (valence 2 or less, 3, 5, 6+) as quad meshing papers use
+/// them: yellow, blue, red, purple.
 pub(crate) const VALENCE_COLORS: [[u8; 3]; 4] = [[250, 200, 20], [30, 100, 235], [225, 35, 35], [150, 40, 190]];
 
 /// Output pixels per tile side: 32 px at 3×3 supersampling is 96² samples, about 90 KB of
