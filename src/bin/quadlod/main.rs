@@ -26,7 +26,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Draw meshes to a PNG picture (several meshes: a labelled sheet with one shared camera).
+    /// Draw meshes to a PNG picture (several meshes: a labelled sheet, by default with one shared camera).
     Render(render::RenderArgs),
 }
 

@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// Draw meshes to a PNG: one mesh gives one picture, several give a labelled sheet drawn
-/// with one shared camera (so a LOD sequence stays comparable).
+/// by default with one shared camera (so a LOD sequence stays comparable).
 ///
 /// The picture shows a light flat-shaded surface (one colour per polygon) with its polygon
 /// edges as thin dark lines, hidden lines removed, seen through a perspective camera
