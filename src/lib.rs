@@ -26,6 +26,7 @@ pub mod metrics;
 pub mod surface;
 pub mod validate;
 pub mod quadrangulate;
+pub mod render;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
 pub use validate::{validate, Repair, RepairOptions, RepairReport, ValidMesh, Validated};
