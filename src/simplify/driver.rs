@@ -59,6 +59,7 @@ pub struct Simplifier {
     pub(crate) report: Report,
     started: bool,
     since_area: usize,
+    debug_checks: bool,
 }
 
 impl Simplifier {
@@ -81,9 +82,6 @@ impl Simplifier {
         let polylines = reference.border_polylines();
         let closed = vec![true; polylines.len()];
         let curves = Curves::new(&polylines, &closed, opts.border_corner_deg);
-        if std::env::var("DBGC").is_ok() {
-            eprintln!("border loops {} lens {:?} corners {}", polylines.len(), polylines.iter().map(|p| p.len()).collect::<Vec<_>>(), curves.corners.len());
-        }
         let m = WorkMesh::from_quad_mesh(m0);
         let scale = m0.bbox_diagonal().max(f64::MIN_POSITIVE);
         let cons = (0..m.vertex_slots() as u32)
@@ -124,6 +122,7 @@ impl Simplifier {
             quads_in: m0.quad_count(),
             started: false,
             since_area: 0,
+            debug_checks: false,
             m,
             reference,
             curves,
@@ -154,6 +153,25 @@ impl Simplifier {
     #[must_use]
     pub fn vertex_ids(&self) -> Vec<u32> {
         (0..self.m.vertex_slots() as u32).filter(|&v| self.m.vertex_alive(v)).collect()
+    }
+
+    /// Re-checks every mesh invariant after every operation (O(n) each; for tests).
+    ///
+    /// # Panics
+    /// Later calls to [`Self::run`] panic at the first operation that breaks an invariant.
+    #[doc(hidden)]
+    pub fn check_every_step(&mut self, on: bool) {
+        self.debug_checks = on;
+    }
+
+    /// Panics if a debug check is on and the working mesh breaks an invariant.
+    #[track_caller]
+    fn checkpoint(&self, allow_doublets: bool, what: &str) {
+        if self.debug_checks {
+            if let Err(e) = self.m.check(allow_doublets) {
+                panic!("after {what}: {e}");
+            }
+        }
     }
 
     /// What the run did so far.
@@ -198,6 +216,7 @@ impl Simplifier {
                     self.report.exhausted = true;
                     break;
                 }
+                self.checkpoint(self.opts.keep_doublets, "a collapse and its cleaning");
                 did = true;
                 if self.m.quad_count() <= goal {
                     break;
@@ -231,14 +250,6 @@ impl Simplifier {
             self.refresh_queues();
         }
         self.report.quads_out = self.m.quad_count();
-        if let Some(x) = std::env::var("DBGV").ok().map(|s| s.parse::<u32>().unwrap()) {
-            for h in self.m.outgoing(x).collect::<Vec<_>>() {
-                let t = self.m.twin(h);
-                let c = if t == INVALID { h } else { h.min(t) };
-                let id = self.ids.collapse(CollapseElem::Edge(c)) as usize;
-                eprintln!("dbg edge {}-{} key {} in {} stored {} border {}", x, self.m.dest(h), edge_length(&self.m, c), self.cq_in[id], self.cq_key[id], t == INVALID);
-            }
-        }
         self.report.clone()
     }
 
@@ -482,6 +493,7 @@ impl Simplifier {
                 }
             }
             sink.record(&Record::Rewrite(rec));
+            self.checkpoint(self.opts.keep_doublets, "a rotation");
             self.refresh_queues();
             done += 1;
         }
@@ -646,11 +658,7 @@ impl Simplifier {
         let (a, b) = (self.m.origin(h), self.m.dest(h));
         let order = if raw(self, a) >= raw(self, b) { [h, t] } else { [t, h] };
         let mut why = Reject::NotApplicable;
-        let dbg = std::env::var("DBGV").ok().map(|s| s.parse::<u32>().unwrap());
         for g in order {
-            if dbg.is_some_and(|x| x == self.m.origin(g) || x == self.m.dest(g)) {
-                eprintln!("edge {}-{}: {:?} val {:?}", self.m.origin(g), self.m.dest(g), check_collapse_edge(&self.m, g).map(|_| ()), (self.m.valence(self.m.origin(g)), self.m.valence(self.m.dest(g))));
-            }
             let (keep, gone) = (self.m.origin(g), self.m.dest(g));
             let rot = match check_collapse_edge(&self.m, g) {
                 Ok(r) => r,
@@ -689,12 +697,13 @@ impl Simplifier {
             if con == Constraint::Pinned {
                 break;
             }
-            let p = self.relaxed(w);
+            let p = self.relaxed_tangent(w);
             let q = self.constrain(w, p);
             self.m.pos[w as usize] = q;
         }
         rec.keep_to = self.m.pos[w as usize];
         sink.record(&Record::Collapse(rec));
+        self.checkpoint(true, "a collapse");
         self.touch_star(w);
         if !self.opts.keep_doublets {
             self.remove_doublets_near(w, sink);
@@ -719,6 +728,7 @@ impl Simplifier {
             self.report.doublets_removed += 1;
             let y = rec.keep;
             sink.record(&Record::Collapse(rec));
+            self.checkpoint(true, "a doublet removal");
             for u in [a, b, y] {
                 self.touch_star(u);
                 stack.push(u);

@@ -78,6 +78,12 @@ impl Curves {
         (a + d * t, t)
     }
 
+    /// Unit direction of segment `s` (zero if degenerate).
+    pub fn direction(&self, s: u32) -> DVec3 {
+        let [a, b] = self.seg[s as usize];
+        (b - a).normalize_or_zero()
+    }
+
     /// Nearest segment of any curve (exact).
     pub fn nearest(&self, p: DVec3) -> Option<(DVec3, u32)> {
         let h = self.bvh.as_ref()?.closest(p);
@@ -184,6 +190,8 @@ const CORNER_REACH: usize = 2;
 pub(crate) struct ReferenceSurface {
     pub mesh: TriMesh,
     bvh: TriangleBvh,
+    /// Unit normal of each triangle (zero for a degenerate one).
+    pub normal: Vec<DVec3>,
     /// Total area.
     pub area: f64,
 }
@@ -193,14 +201,16 @@ impl ReferenceSurface {
     pub fn new(mesh: TriMesh) -> Result<ReferenceSurface, crate::surface::SurfaceError> {
         let tris: Vec<[u32; 3]> = mesh.faces().collect();
         let bvh = TriangleBvh::new(mesh.positions(), &tris)?;
-        let area = tris
+        let cross: Vec<DVec3> = tris
             .iter()
             .map(|t| {
                 let [a, b, c] = t.map(|v| mesh.position(v));
-                0.5 * (b - a).cross(c - a).length()
+                (b - a).cross(c - a)
             })
-            .sum();
-        Ok(ReferenceSurface { mesh, bvh, area })
+            .collect();
+        let area = cross.iter().map(|c| 0.5 * c.length()).sum();
+        let normal = cross.iter().map(|c| c.normalize_or_zero()).collect();
+        Ok(ReferenceSurface { mesh, bvh, normal, area })
     }
 
     /// Nearest point of the whole surface (exact) and its triangle.

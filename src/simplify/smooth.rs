@@ -97,13 +97,34 @@ impl Simplifier {
         }
     }
 
+    /// The relaxed position of `v` with the displacement restricted to the tangent space of
+    /// its constraint: the tangent plane of its reference triangle, or the direction of its
+    /// curve segment. Without this, the normal part of the spring forces (which points inward
+    /// wherever the surface is convex) drags vertices off tips and ridges before the
+    /// projection puts them back on the surface: thin tips such as the bunny's ears get cut.
+    pub(crate) fn relaxed_tangent(&self, v: u32) -> DVec3 {
+        let x = self.m.pos[v as usize];
+        let d = self.relaxed(v) - x;
+        match self.cons[v as usize] {
+            Constraint::Free(t) => {
+                let n = self.reference.normal[t as usize];
+                x + (d - n * d.dot(n))
+            }
+            Constraint::Curve(s) => {
+                let u = self.curves.direction(s);
+                x + u * d.dot(u)
+            }
+            Constraint::Pinned => x,
+        }
+    }
+
     /// One smoothing update of `v`; returns how far it moved.
     pub(crate) fn smooth_vertex(&mut self, v: u32) -> f64 {
         if self.cons[v as usize] == Constraint::Pinned {
             return 0.0;
         }
         let old = self.m.pos[v as usize];
-        let p = self.relaxed(v);
+        let p = self.relaxed_tangent(v);
         let q = self.constrain(v, p);
         self.m.pos[v as usize] = q;
         old.distance(q)

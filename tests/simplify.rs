@@ -1,0 +1,143 @@
+//! The simplifier on generated shapes: invariants after every operation, topology, targets,
+//! determinism, the operation log in both directions; and on the shared Stanford bunny.
+
+use crate::common;
+use quadlod::oplog::{FaceState, OpLog};
+use quadlod::simplify::{Options, Simplifier, Target};
+use quadlod::QuadMesh;
+
+fn fixtures() -> Vec<(&'static str, QuadMesh)> {
+    vec![
+        ("grid", common::grid(14, 10)),
+        ("grid_with_hole", common::grid_with_hole(16, 4)),
+        ("torus", common::torus(28, 12)),
+        ("cylinder", common::cylinder(16, 10)),
+        ("sphere", common::cube(7, true)),
+        ("box", common::cube(5, false)),
+        ("wavy", common::wavy(18, 0.6)),
+    ]
+}
+
+fn run(m0: &QuadMesh, target: Target, opts: Options) -> (Simplifier, OpLog) {
+    let mut s = Simplifier::new(m0, None, opts).unwrap();
+    s.check_every_step(true);
+    let mut log = OpLog::default();
+    s.run(target, &mut log, None);
+    (s, log)
+}
+
+#[test]
+fn every_operation_keeps_invariants_and_topology_down_to_the_coarsest() {
+    let mut ops = 0;
+    for (name, m0) in fixtures() {
+        let (s, log) = run(&m0, Target::Coarsest, Options::default());
+        let out = s.mesh();
+        out.check_invariants().unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(out.genus(), m0.genus(), "{name}: genus");
+        assert_eq!(out.border_loops().len(), m0.border_loops().len(), "{name}: border loops");
+        assert_eq!(out.face_components().1, 1, "{name}: components");
+        assert!(out.quad_count() * 8 < m0.quad_count(), "{name}: only reached {} quads", out.quad_count());
+        ops += log.records.iter().filter(|r| !matches!(r, quadlod::oplog::Record::Move(_))).count();
+    }
+    assert!(ops > 2000, "only {ops} operations checked");
+}
+
+#[test]
+fn targets_are_met() {
+    let m0 = common::wavy(20, 0.5);
+    let (s, _) = run(&m0, Target::Quads(150), Options::default());
+    assert!((147..=150).contains(&s.quad_count()), "{}", s.quad_count());
+    let (s, _) = run(&m0, Target::Ratio(0.25), Options::default());
+    assert!((97..=100).contains(&s.quad_count()), "{}", s.quad_count());
+}
+
+#[test]
+fn log_replays_backward_to_m0_and_forward_to_the_result() {
+    let mut checked = 0;
+    for (name, m0) in fixtures() {
+        let (s, log) = run(&m0, Target::Ratio(0.2), Options::default());
+        let start = FaceState::from_quad_mesh(&m0);
+        let mut st = start.clone();
+        log.replay_forward(&mut st).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let end = st.clone();
+        assert_eq!(st.quad_count(), s.quad_count(), "{name}");
+        // the replayed live faces and positions are the simplifier's mesh
+        let ids = s.vertex_ids();
+        let out = s.mesh();
+        let live: Vec<[u32; 4]> = (0..st.faces.len()).filter(|&f| st.face_alive[f]).map(|f| st.faces[f]).collect();
+        let mine: Vec<[u32; 4]> = out.faces().map(|q| q.map(|v| ids[v as usize])).collect();
+        assert_eq!(live, mine, "{name}: faces");
+        for (k, &v) in ids.iter().enumerate() {
+            assert_eq!(st.positions[v as usize], out.positions()[k], "{name}: vertex {v}");
+        }
+        log.replay_backward(&mut st).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(st, start, "{name}: back to M0");
+        log.replay_forward(&mut st).unwrap();
+        assert_eq!(st, end, "{name}: forward again");
+        checked += 1;
+    }
+    assert_eq!(checked, 7);
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let m0 = common::wavy(16, 0.7);
+    let (a, la) = run(&m0, Target::Quads(60), Options::default());
+    let (b, lb) = run(&m0, Target::Quads(60), Options::default());
+    assert_eq!(la, lb);
+    assert_eq!(a.mesh(), b.mesh());
+}
+
+#[test]
+fn kept_doublets_survive_and_removed_ones_do_not() {
+    // Fig. 4: doublets can be a good configuration; with keep_doublets they stay.
+    let m0 = common::cube(4, true);
+    let opts = Options { keep_doublets: true, ..Options::default() };
+    let (s, _) = run(&m0, Target::Quads(30), opts);
+    let doublets = |m: &QuadMesh| (0..m.vertex_count() as u32).filter(|&v| !m.is_border_vertex(v) && m.valence(v) == 2).count();
+    let kept = s.mesh();
+    let (t, _) = run(&m0, Target::Quads(30), Options::default());
+    assert_eq!(doublets(&t.mesh()), 0);
+    assert!(t.report().doublets_removed > 0);
+    assert!(doublets(&kept) > 0, "no doublet kept");
+    assert_eq!(s.report().doublets_removed, 0);
+}
+
+#[test]
+fn border_corners_stay_and_border_stays_on_the_border() {
+    let m0 = common::grid(20, 12);
+    let (s, _) = run(&m0, Target::Quads(40), Options::default());
+    let out = s.mesh();
+    for c in [[0.0, 0.0], [20.0, 0.0], [20.0, 12.0], [0.0, 12.0]] {
+        assert!(out.positions().iter().any(|p| p.x == c[0] && p.y == c[1]), "corner {c:?} moved");
+    }
+    for v in 0..out.vertex_count() as u32 {
+        let p = out.position(v);
+        if out.is_border_vertex(v) {
+            let on = p.x.abs() < 1e-9 || p.y.abs() < 1e-9 || (p.x - 20.0).abs() < 1e-9 || (p.y - 12.0).abs() < 1e-9;
+            assert!(on, "border vertex {v} at {p} left the border");
+        }
+        assert!(p.z.abs() < 1e-12, "vertex {v} left the plane");
+    }
+}
+
+#[test]
+fn bunny_meets_the_paper_at_5k_quads() {
+    let Some(path) = common::shared_mesh("bunny.obj") else {
+        println!("skipped: ../shared/data/meshes/bunny.obj not present");
+        return;
+    };
+    let poly = quadlod::io::read_mesh(&path).unwrap();
+    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
+    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("bunny is a triangle mesh") };
+    let m0 = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
+    s.run(Target::Quads(5000), &mut quadlod::oplog::NullSink, None);
+    let out = s.mesh();
+    let st = quadlod::metrics::Stats::of_quads(&out);
+    assert_eq!(out.genus(), 0);
+    assert_eq!(out.border_loops().len(), 5);
+    // the paper's Table 1 row for the bunny at 5K: 68% regular, homeometry 0.65 / 2.8 / 0.18
+    assert!(st.regular_interior_pct > 68.0, "{}", st.regular_interior_pct);
+    assert!(st.homeometry_min > 0.65 && st.homeometry_max < 2.8 && st.homeometry_std < 0.18, "{st:?}");
+}
