@@ -1,10 +1,9 @@
 //! `TriangleBvh`: a flattened bounding-volume hierarchy over triangles for exact
 //! closest-point queries.
 //!
-//! Layout: nodes are stored depth-first in one `Vec` (32 bytes each, boxes in `f32`
-//! rounded outwards so they stay conservative); an internal node's left child is the next
-//! node and it stores the index of its right child; a leaf stores a range of triangle
-//! *slots*. Triangle corners are copied into slot order (72 bytes per triangle) so a leaf
+//! Layout: internal nodes are stored depth-first in one `Vec`, 64 bytes each (one cache
+//! line) holding the boxes of *both* children (in `f32`, rounded outwards so they stay
+//! conservative) and, per child, a node index or a leaf's range of triangle *slots*. Triangle corners are copied into slot order (72 bytes per triangle) so a leaf
 //! reads contiguous memory.
 //!
 //! Build: binned SAH (16 bins on each axis, centroids), leaves of at most
@@ -49,14 +48,23 @@ pub struct Hit {
     pub dist_sq: f64,
 }
 
+/// An internal node: the boxes of both children in one cache line, so one visit costs one
+/// memory access.
 #[derive(Debug, Clone, Copy)]
-#[repr(C)]
+#[repr(C, align(64))]
 struct Node {
-    lo: [f32; 3],
-    /// Leaf: first triangle slot. Internal: index of the right child.
+    lo: [[f32; 3]; 2],
+    hi: [[f32; 3]; 2],
+    /// Per child: node index (internal) or first triangle slot (leaf).
+    child: [u32; 2],
+    /// Per child: 0 for an internal node, else the leaf's triangle count.
+    count: [u32; 2],
+}
+
+/// A reference to a subtree: a node (`count == 0`) or a leaf's slot range.
+#[derive(Debug, Clone, Copy)]
+struct Child {
     index: u32,
-    hi: [f32; 3],
-    /// Leaf: number of triangles (> 0). Internal: 0.
     count: u32,
 }
 
@@ -68,6 +76,11 @@ struct Node {
 #[derive(Debug, Clone)]
 pub struct TriangleBvh {
     nodes: Vec<Node>,
+    /// The whole tree: node 0, or a single leaf for tiny inputs.
+    root: Child,
+    /// Conservative bounds of everything.
+    lo: DVec3,
+    hi: DVec3,
     /// Corners per slot.
     tris: Vec<[DVec3; 3]>,
     /// Input index per slot.
@@ -135,7 +148,7 @@ impl TriangleBvh {
             prims: (0..triangles.len() as u32).collect(),
             nodes: Vec::with_capacity(triangles.len() / 2 + 1),
         };
-        b.build(0, triangles.len(), 0);
+        let (root, lo, hi) = b.build(0, triangles.len(), 0);
         let ids = b.prims;
         let mut slot_of = vec![0u32; ids.len()];
         for (slot, &id) in ids.iter().enumerate() {
@@ -143,7 +156,7 @@ impl TriangleBvh {
         }
         let tris = ids.iter().map(|&id| corners[id as usize]).collect();
         let slack_abs = (16.0 * f64::EPSILON * max_abs).powi(2);
-        Ok(TriangleBvh { nodes: b.nodes, tris, ids, slot_of, slack_abs })
+        Ok(TriangleBvh { nodes: b.nodes, root, lo, hi, tris, ids, slot_of, slack_abs })
     }
 
     /// Number of triangles indexed.
@@ -165,8 +178,7 @@ impl TriangleBvh {
     /// `f32`).
     #[must_use]
     pub fn bounds(&self) -> (DVec3, DVec3) {
-        let n = &self.nodes[0];
-        (DVec3::from_array(n.lo.map(f64::from)), DVec3::from_array(n.hi.map(f64::from)))
+        (self.lo, self.hi)
     }
 
     /// The closest point to `p` on input triangle `t` (no search).
@@ -264,30 +276,25 @@ impl TriangleBvh {
 
     fn search<const TIES: bool>(&self, p: DVec3, init: Best) -> Best {
         let mut best = init;
-        if !p.is_finite() {
-            return best;
-        }
-        if !TIES && best.d == 0.0 {
+        if !p.is_finite() || (!TIES && best.d == 0.0) {
             return best;
         }
         let mut limit = self.limit(best.d);
-        if box_dist_sq(&self.nodes[0], p) > limit {
+        if dist_sq(self.lo, self.hi, p) > limit {
             return best;
         }
-        let mut stack = [(0u32, 0.0f64); STACK];
+        let mut stack = [(Child { index: 0, count: 0 }, 0.0f64); STACK];
         let mut sp = 0usize;
-        let mut node = 0usize;
-        loop {
-            let n = &self.nodes[node];
-            if n.count > 0 {
-                let first = n.index as usize;
-                for slot in first..first + n.count as usize {
+        let mut cur = self.root;
+        'walk: loop {
+            if cur.count > 0 {
+                let first = cur.index as usize;
+                for slot in first..first + cur.count as usize {
                     let [a, b, c] = self.tris[slot];
                     let (q, w) = closest_point_on_triangle(p, a, b, c);
                     let d = (q - p).length_squared();
                     let id = self.ids[slot];
-                    let better = d < best.d || (TIES && d == best.d && id < best.id);
-                    if better {
+                    if d < best.d || (TIES && d == best.d && id < best.id) {
                         best = Best { d, id, point: q, bary: w };
                         if !TIES && d == 0.0 {
                             return best;
@@ -296,30 +303,28 @@ impl TriangleBvh {
                     }
                 }
             } else {
-                let (l, r) = (node + 1, n.index as usize);
-                let dl = box_dist_sq(&self.nodes[l], p);
-                let dr = box_dist_sq(&self.nodes[r], p);
-                let (near, dn, far, df) = if dl <= dr { (l, dl, r, dr) } else { (r, dr, l, dl) };
+                let n = &self.nodes[cur.index as usize];
+                let d0 = box_dist_sq(n.lo[0], n.hi[0], p);
+                let d1 = box_dist_sq(n.lo[1], n.hi[1], p);
+                let (near, dn, far, df) = if d0 <= d1 { (0, d0, 1, d1) } else { (1, d1, 0, d0) };
                 if dn <= limit {
                     if df <= limit {
-                        stack[sp] = (far as u32, df);
+                        stack[sp] = (Child { index: n.child[far], count: n.count[far] }, df);
                         sp += 1;
                     }
-                    node = near;
-                    continue;
+                    cur = Child { index: n.child[near], count: n.count[near] };
+                    continue 'walk;
                 }
             }
-            loop {
-                if sp == 0 {
-                    return best;
-                }
+            while sp > 0 {
                 sp -= 1;
                 let (next, d) = stack[sp];
                 if d <= limit {
-                    node = next as usize;
-                    break;
+                    cur = next;
+                    continue 'walk;
                 }
             }
+            return best;
         }
     }
 
@@ -327,23 +332,30 @@ impl TriangleBvh {
     #[must_use]
     pub fn depth(&self) -> usize {
         let mut max = 0;
-        let mut stack = vec![(0usize, 0usize)];
-        while let Some((n, d)) = stack.pop() {
+        let mut stack = vec![(self.root, 0usize)];
+        while let Some((c, d)) = stack.pop() {
             max = max.max(d);
-            if self.nodes[n].count == 0 {
-                stack.push((n + 1, d + 1));
-                stack.push((self.nodes[n].index as usize, d + 1));
+            if c.count == 0 {
+                let n = &self.nodes[c.index as usize];
+                for k in 0..2 {
+                    stack.push((Child { index: n.child[k], count: n.count[k] }, d + 1));
+                }
             }
         }
         max
     }
 }
 
-/// Squared distance from `p` to the node's box (0 inside).
+/// Squared distance from `p` to an `f32` box (0 inside).
 #[inline(always)]
-fn box_dist_sq(n: &Node, p: DVec3) -> f64 {
-    let lo = DVec3::new(n.lo[0] as f64, n.lo[1] as f64, n.lo[2] as f64);
-    let hi = DVec3::new(n.hi[0] as f64, n.hi[1] as f64, n.hi[2] as f64);
+fn box_dist_sq(lo: [f32; 3], hi: [f32; 3], p: DVec3) -> f64 {
+    let lo = DVec3::new(lo[0] as f64, lo[1] as f64, lo[2] as f64);
+    let hi = DVec3::new(hi[0] as f64, hi[1] as f64, hi[2] as f64);
+    dist_sq(lo, hi, p)
+}
+
+#[inline(always)]
+fn dist_sq(lo: DVec3, hi: DVec3, p: DVec3) -> f64 {
     (lo - p).max(p - hi).max(DVec3::ZERO).length_squared()
 }
 
@@ -381,9 +393,9 @@ fn half_area(lo: DVec3, hi: DVec3) -> f64 {
 }
 
 impl Builder {
-    /// Builds the subtree over `prims[start..end]` and returns its node index.
-    fn build(&mut self, start: usize, end: usize, depth: usize) -> usize {
-        let idx = self.nodes.len();
+    /// Builds the subtree over `prims[start..end]`; returns it with its conservative
+    /// (`f32`-rounded) bounds.
+    fn build(&mut self, start: usize, end: usize, depth: usize) -> (Child, DVec3, DVec3) {
         let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         let (mut clo, mut chi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
         for &p in &self.prims[start..end] {
@@ -392,23 +404,26 @@ impl Builder {
             clo = clo.min(self.centroid[p as usize]);
             chi = chi.max(self.centroid[p as usize]);
         }
-        self.nodes.push(Node {
-            lo: lo.to_array().map(f32_down),
-            index: start as u32,
-            hi: hi.to_array().map(f32_up),
-            count: (end - start) as u32,
-        });
+        let lo32 = lo.to_array().map(f32_down);
+        let hi32 = hi.to_array().map(f32_up);
+        let (lo, hi) = (DVec3::from_array(lo32.map(f64::from)), DVec3::from_array(hi32.map(f64::from)));
         let n = end - start;
         if n <= MAX_LEAF || depth >= MAX_DEPTH {
-            return idx;
+            return (Child { index: start as u32, count: n as u32 }, lo, hi);
         }
+        let idx = self.nodes.len();
+        self.nodes.push(Node { lo: [[0.0; 3]; 2], hi: [[0.0; 3]; 2], child: [0; 2], count: [0; 2] });
         let mid = if depth < SAH_DEPTH { self.sah_split(start, end, clo, chi) } else { None };
         let mid = mid.unwrap_or_else(|| self.median_split(start, end, clo, chi));
-        self.build(start, mid, depth + 1);
-        let right = self.build(mid, end, depth + 1);
-        self.nodes[idx].index = right as u32;
-        self.nodes[idx].count = 0;
-        idx
+        let (left, llo, lhi) = self.build(start, mid, depth + 1);
+        let (right, rlo, rhi) = self.build(mid, end, depth + 1);
+        self.nodes[idx] = Node {
+            lo: [llo.to_array().map(|x| x as f32), rlo.to_array().map(|x| x as f32)],
+            hi: [lhi.to_array().map(|x| x as f32), rhi.to_array().map(|x| x as f32)],
+            child: [left.index, right.index],
+            count: [left.count, right.count],
+        };
+        (Child { index: idx as u32, count: 0 }, lo, hi)
     }
 
     /// Binned SAH: partitions `prims[start..end]` and returns the split position, or
