@@ -28,7 +28,12 @@ pub(super) struct Analysis {
 pub(super) fn check_structure(m: &PolyMesh, role: Role) -> Result<(), MetricsError> {
     let nc = m.corners.len();
     if m.positions.len() >= u32::MAX as usize {
-        return Err(MetricsError::TooLarge { role, what: "vertex", count: m.positions.len(), max: u32::MAX as usize - 1 });
+        return Err(MetricsError::TooLarge {
+            role,
+            what: "vertex",
+            count: m.positions.len(),
+            max: u32::MAX as usize - 1,
+        });
     }
     if nc >= u32::MAX as usize {
         return Err(MetricsError::TooLarge { role, what: "corner", count: nc, max: u32::MAX as usize - 1 });
@@ -262,7 +267,9 @@ pub(super) fn analyze(m: &PolyMesh) -> Analysis {
         doublets: count_if(&|v| is_int(v) && val(v) == 2),
         singlets: count_if(&|v| referenced[v] && val(v) == 1),
         boundary_corners_valence2: reg_b2,
-        interior_valence6_pct: (triangles > quads).then(|| pct(count_if(&|v| is_int(v) && val(v) == 6), n_int)).flatten(),
+        interior_valence6_pct: (triangles > quads)
+            .then(|| pct(count_if(&|v| is_int(v) && val(v) == 6), n_int))
+            .flatten(),
     };
 
     let chi = nref as i64 - edges.len() as i64 + nf as i64;

@@ -73,7 +73,8 @@ pub(super) fn homeometry(m: &PolyMesh, edges: &[[u32; 2]], areas: &[f64]) -> Hom
         }
     }
     let mut all: Vec<f64> = e.iter().chain(&d).copied().collect();
-    let msd_from_ideal = (!all.is_empty()).then(|| all.iter().map(|x| (x - 1.0) * (x - 1.0)).sum::<f64>() / all.len() as f64);
+    let msd_from_ideal =
+        (!all.is_empty()).then(|| all.iter().map(|x| (x - 1.0) * (x - 1.0)).sum::<f64>() / all.len() as f64);
     Homeometry {
         area,
         mu,

@@ -27,7 +27,6 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// How to sample for [`super::hausdorff`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
 pub struct HausdorffOptions {
     /// Edge and face sample budget `N` per direction (each of the two sets gets about `N`,
     /// plus the per-element minimums). `None` (the default) is the evaluator's
@@ -159,13 +158,21 @@ impl Plan {
         let mut vertices: Vec<u32> = s.tris.iter().flatten().copied().collect();
         vertices.sort_unstable();
         vertices.dedup();
-        let mut edges: Vec<[u32; 2]> =
-            s.tris.iter().flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]]).filter(|[a, b]| a != b).map(|[a, b]| [a.min(b), a.max(b)]).collect();
+        let mut edges: Vec<[u32; 2]> = s
+            .tris
+            .iter()
+            .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+            .filter(|[a, b]| a != b)
+            .map(|[a, b]| [a.min(b), a.max(b)])
+            .collect();
         edges.sort_unstable();
         edges.dedup();
         let lengths: Vec<f64> = edges.iter().map(|&[a, b]| p[a as usize].distance(p[b as usize])).collect();
-        let areas: Vec<f64> =
-            s.tris.iter().map(|t| super::geometry::tri_area(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize])).collect();
+        let areas: Vec<f64> = s
+            .tris
+            .iter()
+            .map(|t| super::geometry::tri_area(p[t[0] as usize], p[t[1] as usize], p[t[2] as usize]))
+            .collect();
         let edge_k = allocate(&lengths, budget, 1);
         let face_k = allocate(&areas, budget, min_face);
         let totals = [

@@ -362,7 +362,6 @@ pub struct Stats {
 
 /// Options of [`stats`].
 #[derive(Debug, Clone, Copy, PartialEq)]
-#[non_exhaustive]
 pub struct StatsOptions {
     /// Sampling for the Hausdorff distance.
     pub hausdorff: HausdorffOptions,

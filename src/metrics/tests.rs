@@ -146,7 +146,8 @@ fn polygon_area_and_quad_area_average() {
     assert!(s02 != s13);
     assert!((mesh_stats(&m).unwrap().homeometry.area - 0.5 * (s02 + s13)).abs() < 1e-15);
     // a regular hexagon of side 1
-    let hex: Vec<[f64; 3]> = (0..6).map(|i| (i as f64 * std::f64::consts::FRAC_PI_3).sin_cos()).map(|(s, c)| [c, s, 0.0]).collect();
+    let hex: Vec<[f64; 3]> =
+        (0..6).map(|i| (i as f64 * std::f64::consts::FRAC_PI_3).sin_cos()).map(|(s, c)| [c, s, 0.0]).collect();
     let s = mesh_stats(&poly(&hex, &[&[0, 1, 2, 3, 4, 5]])).unwrap();
     assert!((s.homeometry.area - 1.5 * 3f64.sqrt()).abs() < 1e-12);
     assert_eq!(s.counts.polygons_gt4, 1);

@@ -488,10 +488,9 @@ impl Builder {
         let axis = (chi - clo).max_position();
         let mid = start + (end - start) / 2;
         let c = &self.centroid;
-        self.prims[start..end]
-            .select_nth_unstable_by(mid - start, |&a, &b| {
-                c[a as usize][axis].total_cmp(&c[b as usize][axis]).then(a.cmp(&b))
-            });
+        self.prims[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+            c[a as usize][axis].total_cmp(&c[b as usize][axis]).then(a.cmp(&b))
+        });
         mid
     }
 }

@@ -1,0 +1,5 @@
+//! Known-answer tests of `quadlod::metrics` on generated shapes.
+
+mod distance;
+mod known;
+mod shapes;
