@@ -429,9 +429,26 @@ pub fn stats(
 ) -> Result<Stats, MetricsError> {
     let mut s = mesh_stats(mesh)?;
     if let Some(r) = reference {
-        s.reference_comparison = Some(reference::compare(mesh, &s, r, &opts.hausdorff, opts.flipped, progress)?);
+        s.reference_comparison = Some(compare(mesh, &s, r, opts, progress)?);
     }
     Ok(s)
+}
+
+/// The comparison part of [`stats`], for a mesh already measured by [`mesh_stats`]
+/// (`mesh_stats` is the result of `mesh_stats(mesh)`; it supplies the mesh's topology and
+/// area).
+///
+/// # Errors
+/// As [`stats`].
+pub fn compare(
+    mesh: &PolyMesh,
+    mesh_stats: &Stats,
+    reference: &PolyMesh,
+    opts: &StatsOptions,
+    progress: Option<&(dyn Fn(u64, u64) + Sync)>,
+) -> Result<ReferenceComparison, MetricsError> {
+    connectivity::check_structure(mesh, Role::Mesh)?;
+    reference::compare(mesh, mesh_stats, reference, &opts.hausdorff, opts.flipped, progress)
 }
 
 /// Two-sided sampled Hausdorff distance between `mesh` and `reference`, as fractions of

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
 mod progress;
+mod stats;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,7 +24,11 @@ struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
-enum Command {}
+enum Command {
+    /// Table 1 metrics of a mesh (quads, valence, regularity, homeometry, topology), and with
+    /// --reference its Hausdorff distance to the original.
+    Stats(stats::StatsArgs),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -33,6 +38,7 @@ fn main() -> ExitCode {
     }
     let ctx = progress::Ctx { quiet: cli.quiet };
     let result: anyhow::Result<()> = match cli.command {
+        Some(Command::Stats(args)) => stats::run(&ctx, &args),
         None => {
             let _ = &ctx;
             Ok(())

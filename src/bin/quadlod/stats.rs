@@ -1,0 +1,275 @@
+//! `quadlod stats`: the paper's Table 1 metrics of a mesh, optionally against a reference.
+
+use crate::progress::Ctx;
+use anyhow::Context;
+use clap::Args;
+use quadlod::metrics::{self, HausdorffOptions, Stats, StatsOptions, Summary};
+use serde::Serialize;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Measure a mesh: quads, valence, regularity, homeometry, topology, degeneracies, and with
+/// --reference the two-sided Hausdorff distance and flipped faces.
+///
+/// Works on any polygon mesh as read (triangles, quads, mixed, even non-manifold); nothing
+/// is repaired first. The table starts with the columns of the paper's Table 1: #quads, max
+/// valence, % regular vertices (interior vertices of valence 4), homeometry min / max /
+/// standard deviation (the paper's "variance" column behaves as a standard deviation;
+/// the population variance is printed too) and the Hausdorff mean and max in 1e-3 of the
+/// reference's bounding-box diagonal (Table 1's "Dist" behaves as the mean).
+///
+/// Definitions: edges are unique undirected vertex pairs; mu = sqrt(area / #faces), quad
+/// area = average of its two diagonal splits; homeometry pools every edge / mu and both
+/// diagonals of every quad / (sqrt2 mu). For distances, quads are split on the shorter
+/// diagonal and both meshes are sampled at every vertex, along every edge and at >= 10
+/// points per triangle. The full definitions are in the `quadlod::metrics` docs.
+#[derive(Args, Debug)]
+#[command(verbatim_doc_comment)]
+pub struct StatsArgs {
+    /// The mesh to measure (OBJ, PLY, OFF, glTF/GLB).
+    #[arg(value_name = "MESH")]
+    mesh: PathBuf,
+    /// The original surface to compare with: adds the Hausdorff distance (both directions,
+    /// max / mean / RMS), flipped faces and whether genus, border loops and components
+    /// match.
+    #[arg(short, long, value_name = "ORIG")]
+    reference: Option<PathBuf>,
+    /// Print one JSON object (the library's `Stats`, plus file names and timings) instead
+    /// of the table.
+    #[arg(long)]
+    json: bool,
+    /// Hausdorff sample budget per set (edges, faces) and direction. Default:
+    /// 10 x max(#triangles) clamped to [100000, 2000000], like the evaluator's samplenum;
+    /// every triangle gets at least 10 face samples and every edge at least one.
+    #[arg(long, value_name = "N")]
+    samples: Option<u64>,
+    /// Skip the flipped-face test (one closest-point query per face).
+    #[arg(long)]
+    no_flip: bool,
+}
+
+#[derive(Serialize)]
+struct Timing {
+    read: f64,
+    metrics: f64,
+    reference: Option<f64>,
+    total: f64,
+}
+
+#[derive(Serialize)]
+struct Report<'a> {
+    file: String,
+    reference: Option<String>,
+    #[serde(flatten)]
+    stats: &'a Stats,
+    timing_s: Timing,
+}
+
+/// Runs the command.
+pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
+    let t0 = Instant::now();
+    let mesh = quadlod::io::read_mesh(&args.mesh).with_context(|| format!("reading {}", args.mesh.display()))?;
+    let reference = match &args.reference {
+        Some(p) => Some(quadlod::io::read_mesh(p).with_context(|| format!("reading {}", p.display()))?),
+        None => None,
+    };
+    let read = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let mut stats = metrics::mesh_stats(&mesh).with_context(|| format!("measuring {}", args.mesh.display()))?;
+    let metrics_s = t1.elapsed().as_secs_f64();
+    let mut reference_s = None;
+    if let Some(r) = &reference {
+        let t2 = Instant::now();
+        let opts = StatsOptions {
+            hausdorff: HausdorffOptions { samples: args.samples, ..HausdorffOptions::default() },
+            flipped: !args.no_flip,
+        };
+        let bar = ctx.bar(0, "Hausdorff");
+        let progress = |done: u64, total: u64| {
+            if bar.length() != Some(total) {
+                bar.set_length(total);
+            }
+            bar.set_position(done);
+        };
+        let rc = metrics::compare(&mesh, &stats, r, &opts, Some(&progress)).context("comparing with the reference")?;
+        bar.finish_and_clear();
+        stats.reference_comparison = Some(rc);
+        reference_s = Some(t2.elapsed().as_secs_f64());
+    }
+    let timing = Timing { read, metrics: metrics_s, reference: reference_s, total: t0.elapsed().as_secs_f64() };
+    let mut out = std::io::stdout().lock();
+    if args.json {
+        let report = Report {
+            file: args.mesh.display().to_string(),
+            reference: args.reference.as_ref().map(|p| p.display().to_string()),
+            stats: &stats,
+            timing_s: timing,
+        };
+        serde_json::to_writer_pretty(&mut out, &report)?;
+        writeln!(out)?;
+    } else {
+        print_table(&mut out, args, &stats, &timing)?;
+    }
+    out.flush()?;
+    Ok(())
+}
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map_or_else(|| "-".to_string(), |x| x.to_string())
+}
+
+fn num(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".to_string(), |x| format!("{x:.6}").trim_end_matches('0').trim_end_matches('.').to_string())
+}
+
+fn hist(h: &std::collections::BTreeMap<usize, usize>) -> String {
+    h.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(" ")
+}
+
+fn summary(s: &Option<Summary>) -> String {
+    match s {
+        None => "-".into(),
+        Some(s) => format!(
+            "n {} min {:.4} max {:.4} mean {:.4} std {:.4} var {:.4} p01 {:.4} p99 {:.4}",
+            s.n, s.min, s.max, s.mean, s.std, s.var, s.p01, s.p99
+        ),
+    }
+}
+
+fn print_table(out: &mut impl Write, args: &StatsArgs, s: &Stats, t: &Timing) -> std::io::Result<()> {
+    let row = |out: &mut dyn Write, k: &str, v: String| writeln!(out, "  {k:<34} {v}");
+    writeln!(out, "mesh: {}", args.mesh.display())?;
+    if let Some(r) = &args.reference {
+        writeln!(out, "reference: {}", r.display())?;
+    }
+    let c = &s.counts;
+    let h = s.homeometry.all.as_ref();
+    let rc = s.reference_comparison.as_ref();
+    writeln!(out, "-- Table 1 --")?;
+    row(out, "#quads", format!("{} of {} faces ({}% quads)", c.quads, c.faces, num(c.quad_pct)))?;
+    row(out, "max valence", opt(s.valence.max))?;
+    row(out, "% regular (interior, valence 4)", num(s.valence.regular_interior_pct))?;
+    row(out, "homeometry min", num(h.map(|h| h.min)))?;
+    row(out, "homeometry max", num(h.map(|h| h.max)))?;
+    row(out, "homeometry std (Table 1 \"var\")", num(h.map(|h| h.std)))?;
+    row(out, "homeometry variance", num(h.map(|h| h.var)))?;
+    row(out, "Hausdorff mean (1e-3 diag)", num(rc.map(|r| 1e3 * r.hausdorff.mean)))?;
+    row(out, "Hausdorff max (1e-3 diag)", num(rc.map(|r| 1e3 * r.hausdorff.max)))?;
+    writeln!(out, "-- counts --")?;
+    row(
+        out,
+        "faces (triangles / quads / >4 / <3)",
+        format!("{} ({} / {} / {} / {})", c.faces, c.triangles, c.quads, c.polygons_gt4, c.faces_lt3),
+    )?;
+    row(out, "arity histogram", hist(&c.arity_histogram))?;
+    row(
+        out,
+        "vertices (referenced / isolated)",
+        format!("{} ({} / {})", c.vertices, c.vertices_referenced, c.isolated_vertices),
+    )?;
+    row(out, "edges", c.edges.to_string())?;
+    let v = &s.valence;
+    writeln!(out, "-- valence --")?;
+    row(out, "histogram", hist(&v.histogram))?;
+    row(out, "interior histogram", hist(&v.interior_histogram))?;
+    row(out, "boundary histogram", hist(&v.boundary_histogram))?;
+    row(out, "min / max", format!("{} / {}", opt(v.min), opt(v.max)))?;
+    row(out, "interior / boundary vertices", format!("{} / {}", v.interior_vertices, v.boundary_vertices))?;
+    row(out, "% regular, all (border 3 or 2)", num(v.regular_all_pct))?;
+    row(out, "% regular, all strict (border 3)", num(v.regular_all_strict_pct))?;
+    if let Some(p) = v.interior_valence6_pct {
+        row(out, "% interior valence 6 (triangles)", num(Some(p)))?;
+    }
+    row(out, "doublets / singlets", format!("{} / {}", v.doublets, v.singlets))?;
+    let hm = &s.homeometry;
+    writeln!(out, "-- homeometry --")?;
+    row(out, "area / mu", format!("{} / {}", num(Some(hm.area)), num(hm.mu)))?;
+    row(out, "all", summary(&hm.all))?;
+    row(out, "edges", summary(&hm.edges))?;
+    row(out, "diagonals", summary(&hm.diagonals))?;
+    row(out, "mean (x-1)^2", num(hm.msd_from_ideal))?;
+    if let Some(a) = &s.quad_angles {
+        writeln!(out, "-- quad angles (|angle - 90| deg) --")?;
+        row(
+            out,
+            "mean / max / rms",
+            format!("{:.3} / {:.3} / {:.3}", a.mean_abs_dev_deg, a.max_abs_dev_deg, a.rms_dev_deg),
+        )?;
+    }
+    let tp = &s.topology;
+    writeln!(out, "-- topology --")?;
+    row(
+        out,
+        "components / euler / genus",
+        format!("{} / {} / {}", tp.components, tp.euler_characteristic, num(tp.genus)),
+    )?;
+    row(out, "boundary edges / loops", format!("{} / {}", tp.boundary_edges, tp.boundary_loops))?;
+    row(
+        out,
+        "manifold",
+        format!("{} (non-manifold edges {}, vertices {})", tp.manifold, tp.nonmanifold_edges, tp.nonmanifold_vertices),
+    )?;
+    row(out, "inconsistently oriented edges", tp.inconsistently_oriented_edges.to_string())?;
+    row(out, "boundary pinch vertices", tp.boundary_pinch_vertices.to_string())?;
+    row(out, "bbox diagonal", num(tp.bbox_diagonal))?;
+    let d = &s.degenerate;
+    writeln!(out, "-- degenerate --")?;
+    row(out, "faces <3 / repeated vertex", format!("{} / {}", d.faces_lt3_vertices, d.repeated_vertex_faces))?;
+    row(out, "zero-area / duplicate faces", format!("{} / {}", d.zero_area_faces, d.duplicate_faces))?;
+    row(out, "zero-length edges / self-loops", format!("{} / {}", d.zero_length_edges, d.self_loop_halfedges))?;
+    row(out, "edges used twice by a face", d.edges_used_twice_by_one_face.to_string())?;
+    row(out, "non-finite vertices", d.non_finite_vertices.to_string())?;
+    if let Some(r) = rc {
+        let hd = &r.hausdorff;
+        writeln!(out, "-- reference comparison (distances in 1e-3 of the reference bbox diagonal) --")?;
+        row(out, "reference faces / vertices", format!("{} / {}", r.reference.faces, r.reference.vertices_referenced))?;
+        row(
+            out,
+            "bbox diagonal / sample budget",
+            format!("{} / {}", num(Some(hd.reference_bbox_diagonal)), hd.samples_param),
+        )?;
+        for (name, dd) in [("mesh -> reference", &hd.mesh_to_reference), ("reference -> mesh", &hd.reference_to_mesh)] {
+            row(
+                out,
+                name,
+                format!(
+                    "max {:.4} mean {:.4} rms {:.4} face-mean {:.4} ({} samples)",
+                    1e3 * dd.max,
+                    1e3 * dd.mean,
+                    1e3 * dd.rms,
+                    1e3 * dd.mean_faces,
+                    dd.samples
+                ),
+            )?;
+        }
+        row(out, "symmetric", format!("max {:.4} mean {:.4} rms {:.4}", 1e3 * hd.max, 1e3 * hd.mean, 1e3 * hd.rms))?;
+        if let Some(f) = &r.flipped {
+            row(
+                out,
+                "flipped faces",
+                format!(
+                    "{} of {} (area share {}, mean normal dot {})",
+                    f.flipped_faces,
+                    f.faces_tested,
+                    num(f.flipped_area_share),
+                    num(f.mean_normal_dot)
+                ),
+            )?;
+        }
+        row(out, "area ratio mesh / reference", num(r.area_ratio))?;
+        row(out, "topology matches reference", r.topology_matches_reference.to_string())?;
+    }
+    writeln!(out, "-- timing (s) --")?;
+    row(
+        out,
+        "read / metrics / reference / total",
+        format!(
+            "{:.3} / {:.3} / {} / {:.3}",
+            t.read,
+            t.metrics,
+            t.reference.map_or("-".into(), |x| format!("{x:.3}")),
+            t.total
+        ),
+    )
+}
