@@ -236,11 +236,12 @@ impl TriangleBvh {
     /// Squared distance to the surface and a triangle realising it, warm-started from
     /// `hint` (any valid triangle index; `u32::MAX` for none).
     ///
-    /// The distance is the same minimum as [`Self::closest`]'s; the triangle is any one
-    /// realising it (among exact ties it may differ from `closest`'s), because the search
-    /// keeps the first of equal candidates and stops at distance 0. That makes it faster
-    /// for points on or very near the surface. Deterministic for a given `(p, hint)`.
-    /// `NaN` for a non-finite `p`.
+    /// The distance is the same minimum as [`Self::closest`]'s, except that the search stops
+    /// at the first triangle closer than the rounding level `16 ε · max |coordinate|`
+    /// (ε = `f64::EPSILON`), which counts as distance zero: a point on the surface costs
+    /// one triangle test when the hint is right. The triangle is any one realising the
+    /// distance (among ties it may differ from `closest`'s). Deterministic for a given
+    /// `(p, hint)`. `NaN` for a non-finite `p`.
     #[must_use]
     pub fn distance_sq_hinted(&self, p: DVec3, hint: u32) -> (f64, u32) {
         if !p.is_finite() {
@@ -276,7 +277,7 @@ impl TriangleBvh {
 
     fn search<const TIES: bool>(&self, p: DVec3, init: Best) -> Best {
         let mut best = init;
-        if !p.is_finite() || (!TIES && best.d == 0.0) {
+        if !p.is_finite() || (!TIES && best.d <= self.slack_abs) {
             return best;
         }
         let mut limit = self.limit(best.d);
@@ -296,7 +297,7 @@ impl TriangleBvh {
                     let id = self.ids[slot];
                     if d < best.d || (TIES && d == best.d && id < best.id) {
                         best = Best { d, id, point: q, bary: w };
-                        if !TIES && d == 0.0 {
+                        if !TIES && d <= self.slack_abs {
                             return best;
                         }
                         limit = self.limit(d);

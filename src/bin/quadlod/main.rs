@@ -27,6 +27,29 @@ struct Cli {
 enum Command {
     /// Table 1 metrics of a mesh (quads, valence, regularity, homeometry, topology), and with
     /// --reference its Hausdorff distance to the original.
+    ///
+    /// Works on any polygon mesh as read (triangles, quads, mixed, even non-manifold);
+    /// nothing is repaired first. The table starts with the columns of the paper's Table 1:
+    /// #quads, max valence, % regular vertices (interior vertices of valence 4), homeometry
+    /// min / max / standard deviation (the paper's "variance" column behaves as a standard
+    /// deviation; the population variance is printed too) and the Hausdorff mean and max in
+    /// 1e-3 of the reference's bounding-box diagonal (Table 1's "Dist" behaves as the mean).
+    /// Then counts, valences, homeometry per set, quad angles, topology, degenerate
+    /// elements and the comparison with the reference.
+    ///
+    /// Definitions: edges are unique undirected vertex pairs; mu = sqrt(area / #faces), a
+    /// quad's area is the average of its two diagonal splits; homeometry pools every edge /
+    /// mu and both diagonals of every quad / (sqrt2 mu). "% regular, all" also counts border
+    /// vertices of valence 3, and of valence 2 (grid corners) unless "strict". For distances
+    /// quads are split on the shorter diagonal and both meshes are sampled at every vertex,
+    /// along every edge and at >= 10 points per triangle. The quadlod::metrics docs define
+    /// every number.
+    ///
+    /// Examples:
+    ///   quadlod stats out.obj
+    ///   quadlod stats out.obj --reference bunny.obj
+    ///   quadlod stats out.obj -r bunny.obj --json > stats.json
+    #[command(verbatim_doc_comment)]
     Stats(stats::StatsArgs),
 }
 

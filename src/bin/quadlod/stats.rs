@@ -9,23 +9,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Measure a mesh: quads, valence, regularity, homeometry, topology, degeneracies, and with
-/// --reference the two-sided Hausdorff distance and flipped faces.
-///
-/// Works on any polygon mesh as read (triangles, quads, mixed, even non-manifold); nothing
-/// is repaired first. The table starts with the columns of the paper's Table 1: #quads, max
-/// valence, % regular vertices (interior vertices of valence 4), homeometry min / max /
-/// standard deviation (the paper's "variance" column behaves as a standard deviation;
-/// the population variance is printed too) and the Hausdorff mean and max in 1e-3 of the
-/// reference's bounding-box diagonal (Table 1's "Dist" behaves as the mean).
-///
-/// Definitions: edges are unique undirected vertex pairs; mu = sqrt(area / #faces), quad
-/// area = average of its two diagonal splits; homeometry pools every edge / mu and both
-/// diagonals of every quad / (sqrt2 mu). For distances, quads are split on the shorter
-/// diagonal and both meshes are sampled at every vertex, along every edge and at >= 10
-/// points per triangle. The full definitions are in the `quadlod::metrics` docs.
+// Arguments of `quadlod stats`; the help text is on `Command::Stats` in main.rs.
 #[derive(Args, Debug)]
-#[command(verbatim_doc_comment)]
 pub struct StatsArgs {
     /// The mesh to measure (OBJ, PLY, OFF, glTF/GLB).
     #[arg(value_name = "MESH")]
@@ -124,6 +109,9 @@ fn num(v: Option<f64>) -> String {
 }
 
 fn hist(h: &std::collections::BTreeMap<usize, usize>) -> String {
+    if h.is_empty() {
+        return "-".into();
+    }
     h.iter().map(|(k, v)| format!("{k}:{v}")).collect::<Vec<_>>().join(" ")
 }
 
@@ -147,7 +135,11 @@ fn print_table(out: &mut impl Write, args: &StatsArgs, s: &Stats, t: &Timing) ->
     let h = s.homeometry.all.as_ref();
     let rc = s.reference_comparison.as_ref();
     writeln!(out, "-- Table 1 --")?;
-    row(out, "#quads", format!("{} of {} faces ({}% quads)", c.quads, c.faces, num(c.quad_pct)))?;
+    row(
+        out,
+        "#quads",
+        format!("{} of {} faces ({}% quads)", c.quads, c.faces, c.quad_pct.map_or("-".into(), |p| format!("{p:.2}"))),
+    )?;
     row(out, "max valence", opt(s.valence.max))?;
     row(out, "% regular (interior, valence 4)", num(s.valence.regular_interior_pct))?;
     row(out, "homeometry min", num(h.map(|h| h.min)))?;

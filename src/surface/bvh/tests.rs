@@ -182,7 +182,8 @@ proptest! {
             let hint = (rng.next() * t.len() as f64) as u32;
             prop_assert_eq!(bvh.closest_hinted(q, hint), want);
             let (d, tri) = bvh.distance_sq_hinted(q, hint);
-            prop_assert_eq!(d, want.dist_sq);
+            // exact, or below the rounding level where the search may stop early
+            prop_assert!(d == want.dist_sq || (d <= bvh.slack_abs && want.dist_sq <= d));
             prop_assert!(bvh.closest_on_triangle(q, tri).dist_sq == d);
             let r = want.dist_sq.sqrt();
             prop_assert_eq!(bvh.closest_within(q, r * 1.000001), Some(want));
