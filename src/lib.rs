@@ -20,13 +20,13 @@
 
 pub mod io;
 pub mod mesh;
-pub mod oplog;
-pub mod simplify;
 pub mod metrics;
-pub mod surface;
-pub mod validate;
+pub mod oplog;
 pub mod quadrangulate;
 pub mod render;
+pub mod simplify;
+pub mod surface;
+pub mod validate;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
 pub use validate::{validate, Repair, RepairOptions, RepairReport, ValidMesh, Validated};

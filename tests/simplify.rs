@@ -89,18 +89,20 @@ fn runs_are_deterministic() {
 }
 
 #[test]
-fn kept_doublets_survive_and_removed_ones_do_not() {
-    // Fig. 4: doublets can be a good configuration; with keep_doublets they stay.
-    let m0 = common::cube(4, true);
-    let opts = Options { keep_doublets: true, ..Options::default() };
-    let (s, _) = run(&m0, Target::Quads(30), opts);
-    let doublets = |m: &QuadMesh| (0..m.vertex_count() as u32).filter(|&v| !m.is_border_vertex(v) && m.valence(v) == 2).count();
-    let kept = s.mesh();
-    let (t, _) = run(&m0, Target::Quads(30), Options::default());
-    assert_eq!(doublets(&t.mesh()), 0);
-    assert!(t.report().doublets_removed > 0);
-    assert!(doublets(&kept) > 0, "no doublet kept");
+fn pillow_corner_doublets_are_kept_on_request() {
+    // Fig. 4: the four corners of a pillow are doublets, a good configuration there.
+    let m0 = common::pillow(8);
+    let doublets = |m: &QuadMesh| (0..m.vertex_count() as u32).filter(|&v| m.valence(v) == 2).count();
+    assert_eq!(doublets(&m0), 4);
+    let keep = Options { keep_doublets: true, ..Options::default() };
+    let (s, _) = run(&m0, Target::Quads(60), keep);
     assert_eq!(s.report().doublets_removed, 0);
+    let out = s.mesh();
+    assert_eq!(doublets(&out), 4, "the corner doublets did not survive");
+    // (they may slide along the seam: smoothing does not hold a doublet at the corner)
+    let (t, _) = run(&m0, Target::Quads(60), Options::default());
+    assert!(t.report().doublets_removed >= 4);
+    assert_eq!(doublets(&t.mesh()), 0);
 }
 
 #[test]
@@ -134,10 +136,12 @@ fn bunny_meets_the_paper_at_5k_quads() {
     let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
     s.run(Target::Quads(5000), &mut quadlod::oplog::NullSink, None);
     let out = s.mesh();
-    let st = quadlod::metrics::Stats::of_quads(&out);
+    let st = quadlod::metrics::mesh_stats(&out.to_poly()).unwrap();
     assert_eq!(out.genus(), 0);
     assert_eq!(out.border_loops().len(), 5);
     // the paper's Table 1 row for the bunny at 5K: 68% regular, homeometry 0.65 / 2.8 / 0.18
-    assert!(st.regular_interior_pct > 68.0, "{}", st.regular_interior_pct);
-    assert!(st.homeometry_min > 0.65 && st.homeometry_max < 2.8 && st.homeometry_std < 0.18, "{st:?}");
+    let reg = st.valence.regular_interior_pct.unwrap();
+    let h = st.homeometry.all.unwrap();
+    assert!(reg > 68.0, "{reg}");
+    assert!(h.min > 0.65 && h.max < 2.8 && h.std < 0.18, "{h:?}");
 }

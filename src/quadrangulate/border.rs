@@ -146,7 +146,8 @@ impl Tris {
             }
             for h in 3 * t..3 * t + 3 {
                 if self.twin[h as usize] == INVALID {
-                    let l = self.pos[self.corner[h as usize] as usize].distance_squared(self.pos[self.dest(h) as usize]);
+                    let l =
+                        self.pos[self.corner[h as usize] as usize].distance_squared(self.pos[self.dest(h) as usize]);
                     // strictly greater: ties keep the lowest half-edge
                     if l > best[c].0 {
                         best[c] = (l, h);
@@ -157,7 +158,9 @@ impl Tris {
         let mut splits = Vec::new();
         for c in 0..nc {
             if count[c] == 2 && comps.closed[c] && !self.can_pair(3 * first[c]) {
-                return Err(QuadrangulateError::ClosedPillow { triangles: [first[c], self.twin[3 * first[c] as usize] / 3] });
+                return Err(QuadrangulateError::ClosedPillow {
+                    triangles: [first[c], self.twin[3 * first[c] as usize] / 3],
+                });
             }
             if count[c] % 2 == 1 {
                 // an odd component always has a border: a closed one has 3F = 2E

@@ -108,14 +108,8 @@ pub(crate) fn crawl(mx: &mut Mixed, mut tick: impl FnMut(usize, usize)) -> Resul
     let nf = mx.face_count();
     let mut st = CrawlStats::default();
     let free: Vec<u32> = (0..nf as u32).filter(|&f| mx.arity[f as usize] == 3).collect();
-    let mut lab = Labels {
-        stamp: vec![0; nf],
-        cur: 0,
-        dist: vec![0; nf],
-        forbid: vec![0; nf],
-        forbid_cur: 0,
-        queue: Vec::new(),
-    };
+    let mut lab =
+        Labels { stamp: vec![0; nf], cur: 0, dist: vec![0; nf], forbid: vec![0; nf], forbid_cur: 0, queue: Vec::new() };
     for (i, &ti) in free.iter().enumerate() {
         if i % 256 == 0 {
             tick(i, free.len());

@@ -191,7 +191,9 @@ pub enum QuadrangulateError {
         triangles: [u32; 2],
     },
     /// The crawl could not pair a triangle (only possible on an open surface with handles).
-    #[error("the crawl could not pair {triangles_left} triangles of component {component} (an open surface with handles)")]
+    #[error(
+        "the crawl could not pair {triangles_left} triangles of component {component} (an open surface with handles)"
+    )]
     Stuck {
         /// The component (in order of its lowest triangle).
         component: u32,
@@ -270,7 +272,8 @@ pub fn quadrangulate(
             }
             Err(b) if redo => {
                 let component = mx.comp[b.face as usize];
-                let triangles_left = (0..mx.face_count()).filter(|&f| mx.arity[f] == 3 && mx.comp[f] == component).count();
+                let triangles_left =
+                    (0..mx.face_count()).filter(|&f| mx.arity[f] == 3 && mx.comp[f] == component).count();
                 return Err(QuadrangulateError::Stuck { component, triangles_left });
             }
             Err(_) => {
@@ -280,7 +283,8 @@ pub fn quadrangulate(
         }
     };
     report(Stage::Output, 0, 1);
-    let quads = mx.quads().ok_or(QuadrangulateError::Internal(MeshError::WrongArity { face: 0, arity: 3, expected: 4 }))?;
+    let quads =
+        mx.quads().ok_or(QuadrangulateError::Internal(MeshError::WrongArity { face: 0, arity: 3, expected: 4 }))?;
     rep.quads_out = quads.len();
     let out = QuadMesh::from_faces(mx.pos, &quads).map_err(QuadrangulateError::Internal)?;
     report(Stage::Output, 1, 1);

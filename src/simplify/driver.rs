@@ -7,8 +7,8 @@ use super::ops::edge_rotate::{check_rotate_edge, rotate_edge};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
 use super::queue::{
-    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, Ids,
-    MaxQueue, MinQueue, RotateElem,
+    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, Ids, MaxQueue,
+    MinQueue, RotateElem,
 };
 use super::reference::{Curves, ReferenceSurface};
 use super::smooth::Constraint;
@@ -22,6 +22,13 @@ use glam::DVec3;
 const MOVED: u8 = 1;
 /// Vertex mark: the faces around it changed.
 const TOPO: u8 = 2;
+/// Vertex mark: it moved by more than [`ROTATION_MOVE_REL_MU`] (its rotations are
+/// re-evaluated; small moves only re-key collapses, which dominate otherwise: a rotation
+/// becomes profitable through topology changes and large moves, not through the small
+/// adjustments most smoothing updates make).
+const BIG_MOVE: u8 = 4;
+/// See [`BIG_MOVE`].
+const ROTATION_MOVE_REL_MU: f64 = 0.1;
 /// Relative priority change below which a queued entry is left as it is (the queue order is
 /// exact up to this factor; it saves most re-pushes while smoothing moves vertices a little).
 const SLACK: f32 = 0.02;
@@ -62,9 +69,26 @@ pub struct Simplifier {
     debug_checks: bool,
 }
 
+/// The reference surface of a quad mesh: each quad split into four triangles around its
+/// centroid. Unlike a split on one diagonal this never creates an edge shared by more than
+/// two triangles (two quads may share a diagonal, e.g. around a doublet) and it follows
+/// a non-planar quad without favouring either diagonal.
+fn centroid_split(m: &QuadMesh) -> Result<TriMesh, crate::mesh::MeshError> {
+    let mut p = m.positions().to_vec();
+    let mut t = Vec::with_capacity(m.quad_count() * 4);
+    for q in m.faces() {
+        let c = p.len() as u32;
+        p.push(q.iter().map(|&v| m.position(v)).sum::<DVec3>() * 0.25);
+        for i in 0..4 {
+            t.push([q[i], q[(i + 1) % 4], c]);
+        }
+    }
+    TriMesh::from_faces(p, &t)
+}
+
 impl Simplifier {
     /// Prepares the simplification of `m0`, whose vertices stay on `reference` (`None`:
-    /// `m0` itself, triangulated on its shorter diagonals).
+    /// `m0` itself, each quad split into four triangles at its centroid).
     ///
     /// O(n log n) (spatial index).
     ///
@@ -76,7 +100,7 @@ impl Simplifier {
         }
         let tri = match reference {
             Some(t) => t.clone(),
-            None => TriMesh::from_faces(m0.positions().to_vec(), &m0.triangulate_shorter_diagonal())?,
+            None => centroid_split(m0)?,
         };
         let reference = ReferenceSurface::new(tri)?;
         let polylines = reference.border_polylines();
@@ -183,7 +207,12 @@ impl Simplifier {
     /// Runs steps 1-3 until `target` is met or no legal collapse remains; every change goes
     /// to `sink`. A second call continues from where the first stopped (without repeating
     /// step 1). `progress` is called now and then.
-    pub fn run(&mut self, target: Target, sink: &mut dyn OpSink, mut progress: Option<&mut dyn FnMut(Progress)>) -> Report {
+    pub fn run(
+        &mut self,
+        target: Target,
+        sink: &mut dyn OpSink,
+        mut progress: Option<&mut dyn FnMut(Progress)>,
+    ) -> Report {
         let goal = match target {
             Target::Quads(n) => n,
             Target::Ratio(r) => (self.quads_in as f64 * r.clamp(0.0, 1.0)).round() as usize,
@@ -196,6 +225,16 @@ impl Simplifier {
                     p(Progress { phase: Phase::InitialSmoothing, done: d, total: t });
                 }
             };
+            if !self.opts.keep_doublets {
+                // doublets of the input go first (those that appear later go as they appear)
+                for v in 0..self.m.vertex_slots() as u32 {
+                    if is_doublet(&self.m, v) {
+                        self.remove_doublets_near(v, sink);
+                    }
+                }
+                self.touched.clear();
+                self.checkpoint(false, "removing the input's doublets");
+            }
             self.smooth_global(sink, Some(&mut cb));
             for v in std::mem::take(&mut self.dirty) {
                 self.mark[v as usize] = 0;
@@ -304,8 +343,10 @@ impl Simplifier {
         }
     }
 
-    pub(crate) fn mark_moved(&mut self, v: u32) {
-        self.mark_vertex(v, MOVED);
+    /// Marks `v` as moved by `dist`.
+    pub(crate) fn mark_moved(&mut self, v: u32, dist: f64) {
+        let big = if dist > ROTATION_MOVE_REL_MU * self.mu { BIG_MOVE } else { 0 };
+        self.mark_vertex(v, MOVED | big);
     }
 
     fn mark_vertex(&mut self, v: u32, kind: u8) {
@@ -421,6 +462,7 @@ impl Simplifier {
                 continue;
             }
             let force = kind & TOPO != 0;
+            let rotations = kind & (TOPO | BIG_MOVE) != 0;
             let mut fan = std::mem::take(&mut self.fan_buf);
             fan.clear();
             fan.extend(self.m.outgoing(v));
@@ -431,8 +473,10 @@ impl Simplifier {
                 if t != INVALID {
                     let c = h.min(t);
                     self.push_collapse(CollapseElem::Edge(c), force);
-                    for s in [Spin::Ccw, Spin::Cw] {
-                        self.push_rotate(RotateElem::Edge(c, s), force);
+                    if rotations {
+                        for s in [Spin::Ccw, Spin::Cw] {
+                            self.push_rotate(RotateElem::Edge(c, s), force);
+                        }
                     }
                 } else {
                     self.push_collapse(CollapseElem::Edge(h), force);
@@ -444,7 +488,9 @@ impl Simplifier {
                 }
             }
             self.fan_buf = fan;
-            self.push_rotate(RotateElem::Vertex(v), force);
+            if rotations {
+                self.push_rotate(RotateElem::Vertex(v), force);
+            }
         }
         self.dirty = dirty;
         self.dirty.clear();
@@ -652,7 +698,9 @@ impl Simplifier {
         let raw = |s: &Self, v: u32| {
             let x = s.m.pos[v as usize];
             s.m.outgoing(v)
-                .map(|g| x.distance(s.m.pos[s.m.dest(g) as usize]) - x.distance(s.m.pos[s.m.origin(step(g, 2)) as usize]))
+                .map(|g| {
+                    x.distance(s.m.pos[s.m.dest(g) as usize]) - x.distance(s.m.pos[s.m.origin(step(g, 2)) as usize])
+                })
                 .sum::<f64>()
         };
         let (a, b) = (self.m.origin(h), self.m.dest(h));

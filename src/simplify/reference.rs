@@ -49,8 +49,20 @@ impl Curves {
             let base = c.seg.len() as u32;
             for s in 0..segs {
                 c.seg.push([pl[s], pl[(s + 1) % n]]);
-                let prev = if s > 0 { base + s as u32 - 1 } else if closed[i] { base + segs as u32 - 1 } else { INVALID };
-                let next = if s + 1 < segs { base + s as u32 + 1 } else if closed[i] { base } else { INVALID };
+                let prev = if s > 0 {
+                    base + s as u32 - 1
+                } else if closed[i] {
+                    base + segs as u32 - 1
+                } else {
+                    INVALID
+                };
+                let next = if s + 1 < segs {
+                    base + s as u32 + 1
+                } else if closed[i] {
+                    base
+                } else {
+                    INVALID
+                };
                 c.link.push([prev, next]);
                 c.curve_of.push(i as u32);
             }
@@ -121,9 +133,47 @@ impl Curves {
 
     /// The corner nearest to `p` within `tol`, if any.
     pub fn corner_near(&self, p: DVec3, tol: f64) -> Option<DVec3> {
-        self.corners.iter().copied().filter(|c| c.distance_squared(p) <= tol * tol).min_by(|a, b| {
-            a.distance_squared(p).total_cmp(&b.distance_squared(p))
-        })
+        self.corners
+            .iter()
+            .copied()
+            .filter(|c| c.distance_squared(p) <= tol * tol)
+            .min_by(|a, b| a.distance_squared(p).total_cmp(&b.distance_squared(p)))
+    }
+}
+
+/// A triangle prepared for the test "does the orthogonal projection of `p` onto the
+/// triangle's plane fall strictly inside it?" (then it is the nearest point of the triangle).
+#[derive(Debug, Clone, Copy)]
+struct Frame {
+    a: DVec3,
+    e0: DVec3,
+    e1: DVec3,
+    /// Inverse Gram matrix of `(e0, e1)`: `[g11, -g01, g00] / det`.
+    inv: [f64; 3],
+}
+
+impl Frame {
+    fn new([a, b, c]: [DVec3; 3]) -> Frame {
+        let (e0, e1) = (b - a, c - a);
+        let (g00, g01, g11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
+        let det = g00 * g11 - g01 * g01;
+        // A degenerate triangle never passes the test (its `inv` is zero), so it always
+        // takes the exact path.
+        let inv = if det > f64::EPSILON * g00 * g11 && det.is_finite() {
+            [g11 / det, -g01 / det, g00 / det]
+        } else {
+            [0.0; 3]
+        };
+        Frame { a, e0, e1, inv }
+    }
+
+    #[inline]
+    fn inside(&self, p: DVec3) -> Option<DVec3> {
+        let d = p - self.a;
+        let (r0, r1) = (d.dot(self.e0), d.dot(self.e1));
+        let u = self.inv[0] * r0 + self.inv[1] * r1;
+        let v = self.inv[1] * r0 + self.inv[2] * r1;
+        (u > BARY_EPS && v > BARY_EPS && u + v < 1.0 - BARY_EPS).then(|| self.a + self.e0 * u + self.e1 * v)
     }
 }
 
@@ -190,6 +240,8 @@ const CORNER_REACH: usize = 2;
 pub(crate) struct ReferenceSurface {
     pub mesh: TriMesh,
     bvh: TriangleBvh,
+    /// Per triangle, what the fast inside test of [`Self::project`] needs.
+    frames: Vec<Frame>,
     /// Unit normal of each triangle (zero for a degenerate one).
     pub normal: Vec<DVec3>,
     /// Total area.
@@ -210,7 +262,8 @@ impl ReferenceSurface {
             .collect();
         let area = cross.iter().map(|c| 0.5 * c.length()).sum();
         let normal = cross.iter().map(|c| c.normalize_or_zero()).collect();
-        Ok(ReferenceSurface { mesh, bvh, normal, area })
+        let frames = tris.iter().map(|t| Frame::new(t.map(|v| mesh.position(v)))).collect();
+        Ok(ReferenceSurface { mesh, bvh, frames, normal, area })
     }
 
     /// Nearest point of the whole surface (exact) and its triangle.
@@ -227,6 +280,11 @@ impl ReferenceSurface {
 
     /// Projects `p` onto the surface near triangle `hint` (see the module docs).
     pub fn project(&self, p: DVec3, hint: u32) -> (DVec3, u32) {
+        // Most smoothing moves stay over the same triangle: then the nearest point is the
+        // projection onto its plane, found with a few dot products.
+        if let Some(q) = self.frames[hint as usize].inside(p) {
+            return (q, hint);
+        }
         let mut t = hint;
         let (mut q, mut bary) = self.on_triangle(p, t);
         let mut d = q.distance_squared(p);
@@ -318,7 +376,12 @@ mod tests {
             let p = DVec3::new(a.cos() * (a * 0.3).sin(), a.sin() * (a * 0.3).sin(), (a * 0.3).cos()) * 1.03;
             let (q, t) = r.project(p, hint);
             let (q2, _) = r.nearest(p);
-            assert!((q.distance(p) - q2.distance(p)).abs() < 1e-9, "{i}: walk {} exact {}", q.distance(p), q2.distance(p));
+            assert!(
+                (q.distance(p) - q2.distance(p)).abs() < 1e-9,
+                "{i}: walk {} exact {}",
+                q.distance(p),
+                q2.distance(p)
+            );
             hint = t;
             checked += 1;
         }
@@ -327,10 +390,12 @@ mod tests {
 
     #[test]
     fn curve_projection_walks_along_a_closed_polyline() {
-        let pl: Vec<DVec3> = (0..32).map(|i| {
-            let t = i as f64 * std::f64::consts::TAU / 32.0;
-            DVec3::new(t.cos(), t.sin(), 0.0)
-        }).collect();
+        let pl: Vec<DVec3> = (0..32)
+            .map(|i| {
+                let t = i as f64 * std::f64::consts::TAU / 32.0;
+                DVec3::new(t.cos(), t.sin(), 0.0)
+            })
+            .collect();
         let c = Curves::new(&[pl], &[true], 60.0);
         assert!(c.corners.is_empty());
         let p = DVec3::new(-1.2, 0.05, 0.1);

@@ -9,7 +9,8 @@
 //! weighted, as in objective (1).
 
 use super::driver::Simplifier;
-use super::work::{prev, step};
+use super::work::{next, prev};
+use crate::mesh::INVALID;
 use crate::oplog::{Move, OpSink, Record};
 use glam::DVec3;
 
@@ -57,22 +58,33 @@ impl Simplifier {
     /// Where the springs pull `v` to, before projection.
     pub(crate) fn relaxed(&self, v: u32) -> DVec3 {
         let m = &self.m;
-        let x = m.pos[v as usize];
+        let (hv, twin, pos) = (&m.hv, &m.twin, &m.pos);
+        let x = pos[v as usize];
+        let rest_e = self.rest_length(x, x);
+        let rest_d = std::f64::consts::SQRT_2 * rest_e;
         let mut f = DVec3::ZERO;
         let mut n = 0u32;
-        let mut last = u32::MAX;
-        for h in m.outgoing(v) {
-            let u = m.pos[m.dest(h) as usize];
-            f += spring(x, u, self.rest_length(x, u));
-            let w = m.pos[m.origin(step(h, 2)) as usize];
-            f += spring(x, w, std::f64::consts::SQRT_2 * self.rest_length(x, w));
+        let first = m.vhe[v as usize];
+        let mut h = first;
+        // The fan walk of `WorkMesh::outgoing`, unrolled here: this is the innermost loop of
+        // the whole simplifier. A fan has at most one half-edge per face, which bounds it.
+        for _ in 0..hv.len() / 4 {
+            let h1 = next(h);
+            let u = pos[hv[h1 as usize] as usize];
+            let w = pos[hv[next(h1) as usize] as usize];
+            f += spring(x, u, rest_e) + spring(x, w, rest_d);
             n += 2;
-            last = h;
-        }
-        if m.is_border_vertex(v) && last != u32::MAX {
-            let u = m.pos[m.origin(prev(last)) as usize];
-            f += spring(x, u, self.rest_length(x, u));
-            n += 1;
+            let t = twin[prev(h) as usize];
+            if t == INVALID {
+                // border: the last edge, arriving from the previous corner
+                f += spring(x, pos[hv[prev(h) as usize] as usize], rest_e);
+                n += 1;
+                break;
+            }
+            if t == first {
+                break;
+            }
+            h = t;
         }
         if n == 0 {
             return x;
@@ -182,7 +194,7 @@ impl Simplifier {
             if to != from {
                 sink.record(&Record::Move(Move { vertex: v, from, to }));
                 self.report.moves += 1;
-                self.mark_moved(v);
+                self.mark_moved(v, from.distance(to));
             }
         }
     }
@@ -218,7 +230,7 @@ impl Simplifier {
             if self.m.vertex_alive(v) && from != to {
                 sink.record(&Record::Move(Move { vertex: v, from, to }));
                 self.report.moves += 1;
-                self.mark_moved(v);
+                self.mark_moved(v, from.distance(to));
             }
         }
     }

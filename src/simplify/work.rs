@@ -331,7 +331,12 @@ impl WorkMesh {
             nb.sort_unstable();
             if nb.windows(2).any(|w| w[0] == w[1]) {
                 let other = nb.windows(2).find(|w| w[0] == w[1]).map_or(v, |w| w[0]);
-                return Err(MeshError::NonManifoldEdge { a: v.min(other), b: v.max(other), count: 2, first_face: face_of(h) });
+                return Err(MeshError::NonManifoldEdge {
+                    a: v.min(other),
+                    b: v.max(other),
+                    count: 2,
+                    first_face: face_of(h),
+                });
             }
             if nb.contains(&v) {
                 return Err(MeshError::SelfEdge { halfedge: h, vertex: v });

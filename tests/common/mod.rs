@@ -36,7 +36,26 @@ pub fn grid_with_hole(n: u32, h: u32) -> QuadMesh {
         })
         .map(|(_, q)| q)
         .collect();
-    QuadMesh::from_faces(g.positions().to_vec(), &faces).unwrap()
+    compact(g.positions(), &faces)
+}
+
+/// A quad mesh from faces over `positions`, dropping the positions no face uses.
+pub fn compact(positions: &[DVec3], faces: &[[u32; 4]]) -> QuadMesh {
+    let mut map = vec![u32::MAX; positions.len()];
+    let mut p = Vec::new();
+    let faces: Vec<[u32; 4]> = faces
+        .iter()
+        .map(|q| {
+            q.map(|v| {
+                if map[v as usize] == u32::MAX {
+                    map[v as usize] = p.len() as u32;
+                    p.push(positions[v as usize]);
+                }
+                map[v as usize]
+            })
+        })
+        .collect();
+    QuadMesh::from_faces(p, &faces).unwrap()
 }
 
 /// A torus of `n` x `m` quads (closed, genus 1), radii 3 and 1.
@@ -134,4 +153,38 @@ pub fn wavy(n: u32, jitter: f64) -> QuadMesh {
 pub fn shared_mesh(name: &str) -> Option<std::path::PathBuf> {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes").join(name);
     p.exists().then_some(p)
+}
+
+/// A "pillow" (paper Fig. 4): two `n` x `n` grids sewn along their border and inflated; its
+/// four corners are doublets (interior valence 2), a good configuration at such extreme
+/// curvature.
+pub fn pillow(n: u32) -> QuadMesh {
+    use std::collections::HashMap;
+    let mut idx: HashMap<(u32, u32, bool), u32> = HashMap::new();
+    let mut p = Vec::new();
+    let mut id = |i: u32, j: u32, top: bool| -> u32 {
+        let border = i == 0 || j == 0 || i == n || j == n;
+        let key = (i, j, top || border);
+        *idx.entry(key).or_insert_with(|| {
+            let (x, y) = (i as f64 / n as f64 - 0.5, j as f64 / n as f64 - 0.5);
+            let bulge = 0.3 * (std::f64::consts::PI * (x + 0.5)).sin() * (std::f64::consts::PI * (y + 0.5)).sin();
+            let z = if border {
+                0.0
+            } else if top {
+                bulge
+            } else {
+                -bulge
+            };
+            p.push(DVec3::new(x, y, z));
+            (p.len() - 1) as u32
+        })
+    };
+    let mut f = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            f.push([id(i, j, true), id(i + 1, j, true), id(i + 1, j + 1, true), id(i, j + 1, true)]);
+            f.push([id(i, j + 1, false), id(i + 1, j + 1, false), id(i + 1, j, false), id(i, j, false)]);
+        }
+    }
+    QuadMesh::from_faces(p, &f).unwrap()
 }

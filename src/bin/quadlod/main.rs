@@ -4,8 +4,8 @@
 
 mod progress;
 mod render;
-mod stub_io;
 mod stats;
+mod stub_io;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
