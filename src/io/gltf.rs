@@ -9,8 +9,10 @@
 //! Positions may be `FLOAT` or, with `KHR_mesh_quantization`, (normalized) integers.
 //!
 //! Not supported (errors): sparse accessors and accessors without a buffer view,
-//! required extensions that change geometry storage (Draco, meshopt compression), and
-//! external buffers when reading from bytes without a path.
+//! required extensions that change geometry storage (Draco, meshopt compression: any
+//! required extension not known to leave positions and indices alone), and external
+//! buffers when reading from bytes without a path. Required material, texture and light
+//! extensions are accepted (they do not change the geometry).
 //!
 //! Why not the `gltf` crate's loaders: `Glb::from_slice` computes `header.length - 12`
 //! unchecked (a panic in debug builds for a short length), `import_buffers` unwraps a
@@ -426,14 +428,19 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
             }
         }
     }
-    let doc = gltf::Document::from_json(root).map_err(|source| ReadErrorKind::Gltf { source })?;
-    if let Some(ext) = doc.extensions_required().find(|e| !harmless_extension(e)) {
+    // The crate's validator refuses every required extension it does not implement, even
+    // those that only concern materials; only the ones that change geometry storage matter
+    // here, so those are refused with their name and the others are accepted.
+    let mut root = root;
+    if let Some(ext) = root.extensions_required.iter().find(|e| !harmless_extension(e)) {
         return Err(ReadErrorKind::Unsupported {
             at: Location::File,
             what: "required glTF extension",
-            found: ext.to_string(),
+            found: ext.clone(),
         });
     }
+    root.extensions_required.clear();
+    let doc = gltf::Document::from_json(root).map_err(|source| ReadErrorKind::Gltf { source })?;
     let buffers = load_buffers(&doc, bin, base)?;
     let mut out = PolyMesh::new();
     let scenes: Vec<gltf::Scene<'_>> = match doc.default_scene() {

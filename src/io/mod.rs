@@ -146,6 +146,20 @@ impl WriteOptions {
     pub fn ascii() -> Self {
         WriteOptions { ply_encoding: PlyEncoding::Ascii, ..Self::default() }
     }
+
+    /// These options with another PLY encoding.
+    #[must_use]
+    pub fn with_ply_encoding(mut self, ply_encoding: PlyEncoding) -> Self {
+        self.ply_encoding = ply_encoding;
+        self
+    }
+
+    /// These options with another precision.
+    #[must_use]
+    pub fn with_precision(mut self, precision: Precision) -> Self {
+        self.precision = precision;
+        self
+    }
 }
 
 /// Reads a mesh file; the format comes from the extension (`obj`, `ply`, `off`, `gltf`,

@@ -46,13 +46,16 @@ impl Faces {
 /// For each vertex, the lowest-numbered vertex at exactly the same position (itself if
 /// none). `-0.0` and `0.0` are the same position. O(V log V).
 pub(crate) fn merge_duplicates(positions: &[DVec3], report: &mut RepairReport) -> Vec<u32> {
-    let key = |v: u32| positions[v as usize].to_array().map(|c| if c == 0.0 { 0 } else { c.to_bits() });
-    let mut order: Vec<u32> = (0..positions.len() as u32).collect();
-    order.sort_unstable_by_key(|&v| (key(v), v));
+    let mut keyed: Vec<([u64; 3], u32)> = positions
+        .iter()
+        .enumerate()
+        .map(|(v, p)| (p.to_array().map(|c| if c == 0.0 { 0 } else { c.to_bits() }), v as u32))
+        .collect();
+    keyed.sort_unstable();
     let mut rep: Vec<u32> = (0..positions.len() as u32).collect();
-    for w in order.windows(2) {
-        if key(w[0]) == key(w[1]) {
-            rep[w[1] as usize] = rep[w[0] as usize];
+    for w in keyed.windows(2) {
+        if w[0].0 == w[1].0 {
+            rep[w[1].1 as usize] = rep[w[0].1 as usize];
         }
     }
     for (v, &r) in rep.iter().enumerate() {
@@ -166,13 +169,19 @@ pub(crate) fn drop_duplicates(
         sorted[faces.starts[f] as usize..faces.starts[f + 1] as usize].sort_unstable();
     }
     let key = |f: u32| &sorted[faces.starts[f as usize] as usize..faces.starts[f as usize + 1] as usize];
-    let mut order: Vec<u32> = (0..faces.len() as u32).collect();
-    order.sort_unstable_by(|&a, &b| key(a).len().cmp(&key(b).len()).then_with(|| key(a).cmp(key(b))).then(a.cmp(&b)));
+    // Sort by a hash of the sorted corners first (cache-friendly); equal hashes fall back
+    // to comparing the corner lists, so collisions cannot merge different faces.
+    let hash = |c: &[u32]| {
+        c.iter().fold(c.len() as u64, |h, &v| (h.rotate_left(23) ^ u64::from(v)).wrapping_mul(0x9E37_79B9_7F4A_7C15))
+    };
+    let mut order: Vec<(u64, u32)> = (0..faces.len() as u32).map(|f| (hash(key(f)), f)).collect();
+    order.sort_unstable_by(|a, b| a.0.cmp(&b.0).then_with(|| key(a.1).cmp(key(b.1))).then(a.1.cmp(&b.1)));
     let mut first_of = vec![u32::MAX; faces.len()];
     for w in order.windows(2) {
-        if key(w[0]) == key(w[1]) {
-            let first = if first_of[w[0] as usize] == u32::MAX { w[0] } else { first_of[w[0] as usize] };
-            first_of[w[1] as usize] = first;
+        let ((h0, f0), (h1, f1)) = (w[0], w[1]);
+        if h0 == h1 && key(f0) == key(f1) {
+            let first = if first_of[f0 as usize] == u32::MAX { f0 } else { first_of[f0 as usize] };
+            first_of[f1 as usize] = first;
         }
     }
     if first_of.iter().all(|&x| x == u32::MAX) {

@@ -5,8 +5,8 @@ use std::fmt;
 /// How many example indices a [`Repair`] keeps.
 pub const MAX_EXAMPLES: usize = 5;
 
-/// One kind of repair: how often it was applied and the first few elements it touched
-/// (indices in the *input* mesh, in increasing order of discovery).
+/// One kind of repair: how often it was applied and the first few distinct elements it
+/// touched (indices in the *input* mesh, in order of discovery).
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Repair<T = u32> {
     /// How many elements were changed.
@@ -15,15 +15,18 @@ pub struct Repair<T = u32> {
     pub examples: Vec<T>,
 }
 
-impl<T> Repair<T> {
-    /// Records one element.
+impl<T: PartialEq> Repair<T> {
+    /// Records one change; the element becomes an example unless it repeats the last one
+    /// (a vertex split into several copies, a polygon cut into several triangles).
     pub(crate) fn add(&mut self, example: T) {
         self.count += 1;
-        if self.examples.len() < MAX_EXAMPLES {
+        if self.examples.len() < MAX_EXAMPLES && self.examples.last() != Some(&example) {
             self.examples.push(example);
         }
     }
+}
 
+impl<T> Repair<T> {
     /// True if nothing was changed.
     #[must_use]
     pub fn is_empty(&self) -> bool {

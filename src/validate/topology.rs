@@ -72,40 +72,34 @@ pub(crate) fn orient_and_split(
         let (a, b) = (c[h], c[next(h)]);
         (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
     };
-    let mut order: Vec<u32> = (0..corners.len() as u32).collect();
-    order.sort_unstable_by_key(|&h| (key(&corners, h as usize), h));
+    // (edge key, half-edge) pairs sorted once: cache-friendly, unlike a sort by a key
+    // recomputed from `corners` at every comparison
+    let mut keyed: Vec<(u64, u32)> = (0..corners.len()).map(|h| (key(&corners, h), h as u32)).collect();
+    keyed.sort_unstable();
 
     // 1. link faces across manifold edges, cut the others
     let mut twin = vec![INVALID; corners.len()];
     let mut links = Vec::with_capacity(corners.len() / 2);
-    let mut i = 0;
-    while i < order.len() {
-        let k = key(&corners, order[i] as usize);
-        let mut j = i + 1;
-        while j < order.len() && key(&corners, order[j] as usize) == k {
-            j += 1;
-        }
-        let group = &order[i..j];
+    for group in keyed.chunk_by(|x, y| x.0 == y.0) {
+        let k = group[0].0;
         let (a, b) = ((k >> 32) as u32, k as u32);
-        if group.len() == 2 {
-            let (h, t) = (group[0], group[1]);
+        if let [(_, h), (_, t)] = *group {
             twin[h as usize] = t;
             twin[t as usize] = h;
             links.push(Link { f: h / n as u32, g: t / n as u32, a, b });
         } else if group.len() > 2 {
             if !opts.split_non_manifold {
-                let first_face = group.iter().map(|&h| face_origin[h as usize / n]).min().unwrap_or(0);
+                let first_face = group.iter().map(|&(_, h)| face_origin[h as usize / n]).min().unwrap_or(0);
                 return Err(MeshError::NonManifoldEdge { a, b, count: group.len(), first_face });
             }
             report.non_manifold_edges.add([a, b]);
         }
-        i = j;
     }
 
     // 2. orientation
     let same_dir = |c: &[u32], h: u32, t: u32| c[h as usize] == c[t as usize];
     if !opts.fix_orientation {
-        for &h in &order {
+        for &(_, h) in &keyed {
             let t = twin[h as usize];
             if t != INVALID && h < t && same_dir(&corners, h, t) {
                 return Err(MeshError::InconsistentOrientation {
