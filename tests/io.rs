@@ -377,7 +377,8 @@ fn every_prefix_of_every_fixture_reads_or_fails_cleanly() {
 }
 
 /// `(file, vertices, faces, arity histogram)` from `../shared/data/meshes/MANIFEST.md`.
-const MANIFEST: &[(&str, usize, usize, &[(usize, usize)])] = &[
+type ManifestRow = (&'static str, usize, usize, &'static [(usize, usize)]);
+const MANIFEST: &[ManifestRow] = &[
     ("bunny.obj", 35_947, 69_451, &[(3, 69_451)]),
     ("fertility.off", 4_994, 10_000, &[(3, 10_000)]),
     ("fandisk.obj", 6_475, 12_946, &[(3, 12_946)]),
@@ -443,4 +444,61 @@ fn small_shared_meshes_round_trip_through_every_writer() {
         n += assert_round_trip(&io::read_mesh(dir.join(name)).unwrap(), name);
     }
     assert_eq!(n, 5 * writers().len());
+}
+
+/// Runs the `quadlod` binary; returns (exit code, stderr).
+fn quadlod(args: &[&std::ffi::OsStr]) -> (i32, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod")).args(args).output().unwrap();
+    (out.status.code().unwrap_or(-1), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+#[test]
+fn convert_writes_repairs_reports_and_refuses_bad_input() {
+    let dir = std::env::temp_dir().join(format!("quadlod-convert-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let os = |p: &Path| p.as_os_str().to_owned();
+    let s = |t: &str| std::ffi::OsString::from(t);
+
+    // a clean quad mesh: converted silently except the summary, stays quads
+    let out = dir.join("cube.ply");
+    let (code, err) = quadlod(&[&s("convert"), &os(&data("cube.obj")), &os(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(err.trim(), format!("wrote {}: 8 vertices, 6 quads", out.display()));
+    let back = io::read_mesh(&out).unwrap();
+    assert_eq!(back.arity_histogram(), vec![(4, 6)]);
+    assert_eq!(back.edges.len(), 3, "explicit edges are kept");
+
+    // repairs are reported, ASCII PLY on request
+    let out = dir.join("fin.ply");
+    let (code, err) = quadlod(&[&s("convert"), &s("--ascii"), &os(&data("fin.obj")), &os(&out)]);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("fin.obj: cut the mesh along 1 non-manifold edge"), "{err}");
+    assert!(std::fs::read(&out).unwrap().starts_with(b"ply\nformat ascii 1.0\n"));
+
+    // no repairs: the defect is an error naming the file, and nothing is written
+    let out = dir.join("fin-strict.off");
+    let (code, err) = quadlod(&[&s("convert"), &s("--no-repair"), &os(&data("fin.obj")), &os(&out)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("fin.obj") && err.contains("shared by 3 faces"), "{err}");
+    assert!(!out.exists());
+
+    // unreadable input: the error names the file and the line
+    let (code, err) = quadlod(&[&s("convert"), &os(&data("malformed/nan.obj")), &os(&dir.join("x.obj"))]);
+    assert_eq!(code, 1);
+    assert!(err.contains("nan.obj: line 2: vertex 1 has a non-finite coordinate"), "{err}");
+
+    // never overwrite the input, also when spelled differently
+    let input = dir.join("in.off");
+    std::fs::copy(data("bowtie.off"), &input).unwrap();
+    let alias = dir.join(".").join("in.off");
+    let (code, err) = quadlod(&[&s("convert"), &os(&input), &os(&alias)]);
+    assert_eq!(code, 1);
+    assert!(err.contains("refusing to overwrite"), "{err}");
+    assert_eq!(std::fs::read(&input).unwrap(), std::fs::read(data("bowtie.off")).unwrap());
+
+    // unknown output format
+    let (code, err) = quadlod(&[&s("convert"), &os(&input), &os(&dir.join("x.stl"))]);
+    assert_eq!(code, 1);
+    assert!(err.contains("obj, ply or off"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -14,7 +14,7 @@ pub enum Location {
     Line(u64),
     /// A 0-based byte offset into a binary file (or the binary part of a PLY/GLB file).
     Byte(u64),
-    /// The whole file (e.g. a glTF document, whose JSON has no useful line).
+    /// The document as a whole (a glTF file, whose JSON has no useful line).
     File,
 }
 
@@ -23,7 +23,7 @@ impl fmt::Display for Location {
         match self {
             Location::Line(l) => write!(f, "line {l}"),
             Location::Byte(b) => write!(f, "byte {b}"),
-            Location::File => f.write_str("file"),
+            Location::File => f.write_str("document"),
         }
     }
 }

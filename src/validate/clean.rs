@@ -188,8 +188,7 @@ pub(crate) fn drop_duplicates(
         return Ok(faces);
     }
     let mut out = Faces::new();
-    for f in 0..faces.len() {
-        let first = first_of[f];
+    for (f, &first) in first_of.iter().enumerate() {
         if first == u32::MAX {
             out.push(faces.face(f), faces.origin[f]);
             continue;

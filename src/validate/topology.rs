@@ -124,8 +124,7 @@ pub(crate) fn orient_and_split(
             stack.push(f0);
             while let Some(f) = stack.pop() {
                 comp.push(f);
-                for h in f * n..f * n + n {
-                    let t = twin[h];
+                for (h, &t) in twin.iter().enumerate().skip(f * n).take(n) {
                     if t == INVALID {
                         continue;
                     }

@@ -2,6 +2,8 @@
 //!
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
+mod convert;
+mod load;
 mod progress;
 
 use clap::{Parser, Subcommand};
@@ -23,7 +25,15 @@ struct Cli {
 }
 
 #[derive(Subcommand, Debug)]
-enum Command {}
+enum Command {
+    /// Convert a mesh to OBJ, PLY or OFF, validating and repairing it on the way.
+    ///
+    /// Reads OBJ, PLY, OFF, glTF or GLB; merges duplicate vertices, drops degenerate,
+    /// duplicate and unused elements, fixes orientation and splits non-manifold elements
+    /// (each repair is reported on stderr), and writes the result atomically. Pure quad
+    /// meshes stay quads; mixed polygons are triangulated.
+    Convert(convert::Args),
+}
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
@@ -37,6 +47,7 @@ fn main() -> ExitCode {
             let _ = &ctx;
             Ok(())
         }
+        Some(Command::Convert(args)) => convert::run(&args, &ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -391,11 +391,12 @@ fn read_faces<V: Values>(src: &mut V, el: &Element, nv: u64, mesh: &mut PolyMesh
 
 /// Property positions and types of `vertex1` and `vertex2`, if both are integer scalars.
 fn edge_slots(el: &Element) -> Option<[(usize, Scalar); 2]> {
-    let slot = |name| match el.find(name)? {
-        (i, p) => match p.kind {
+    let slot = |name| {
+        let (i, p) = el.find(name)?;
+        match p.kind {
             Kind::Scalar(s) if !s.is_float() => Some((i, s)),
             _ => None,
-        },
+        }
     };
     Some([slot("vertex1")?, slot("vertex2")?])
 }
