@@ -1,6 +1,8 @@
 //! The single integration-test binary (one module per area; one binary links the crate once).
 
 mod common;
+mod io;
 mod metrics;
 mod render;
 mod simplify;
+mod validate;

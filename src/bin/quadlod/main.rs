@@ -2,6 +2,8 @@
 //!
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
+mod convert;
+mod load;
 mod progress;
 mod render;
 mod stats;
@@ -55,6 +57,13 @@ enum Command {
     ///   quadlod stats out.obj -r bunny.obj --json > stats.json
     #[command(verbatim_doc_comment)]
     Stats(stats::StatsArgs),
+    /// Convert a mesh to OBJ, PLY or OFF, validating and repairing it on the way.
+    ///
+    /// Reads OBJ, PLY, OFF, glTF or GLB; merges duplicate vertices, drops degenerate,
+    /// duplicate and unused elements, fixes orientation and splits non-manifold elements
+    /// (each repair is reported on stderr), and writes the result atomically. Pure quad
+    /// meshes stay quads; mixed polygons are triangulated.
+    Convert(convert::Args),
 }
 
 fn main() -> ExitCode {
@@ -71,6 +80,7 @@ fn main() -> ExitCode {
             Ok(())
         }
         Some(Command::Render(args)) => render::run(args, ctx.quiet),
+        Some(Command::Convert(args)) => convert::run(&args, &ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
