@@ -4,6 +4,7 @@ use super::ops::diagonal_collapse::{check_collapse_diagonal, collapse_diagonal};
 use super::ops::doublet::{check_remove_doublet, is_doublet, remove_doublet};
 use super::ops::edge_collapse::{begin_collapse_edge, check_collapse_edge};
 use super::ops::edge_rotate::{check_rotate_edge, rotate_edge};
+use super::ops::singlet::{check_remove_singlet, remove_singlet};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
 use super::queue::{
@@ -753,8 +754,23 @@ impl Simplifier {
         sink.record(&Record::Collapse(rec));
         self.checkpoint(true, "a collapse");
         self.touch_star(w);
+        self.remove_singlets_near(w, sink);
         if !self.opts.keep_doublets {
             self.remove_doublets_near(w, sink);
+        }
+    }
+
+    /// Removes any singlet (folded quad, Fig. 3) around `w`. The collapse checks refuse every
+    /// collapse that would fold a quad, so this finds nothing in a correct run; it is the
+    /// paper's cleaning step kept as a safety net, and it is exercised by the operation tests.
+    fn remove_singlets_near(&mut self, w: u32, sink: &mut dyn OpSink) {
+        let faces: Vec<u32> = self.m.outgoing(w).map(face_of).collect();
+        for f in faces {
+            if let Ok(plan) = check_remove_singlet(&self.m, f) {
+                let rec = remove_singlet(&mut self.m, &plan);
+                self.report.singlets_removed += 1;
+                sink.record(&Record::Collapse(rec));
+            }
         }
     }
 

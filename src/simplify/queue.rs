@@ -126,13 +126,6 @@ impl MaxQueue {
     pub fn pop(&mut self) -> Option<(f32, u32)> {
         self.heap.pop().map(|(k, Reverse(e))| (f32::from_bits(k), e))
     }
-    pub fn len(&self) -> usize {
-        self.heap.len()
-    }
-    /// Drops entries `keep` rejects (stale ones), in O(n).
-    pub fn retain(&mut self, mut keep: impl FnMut(f32, u32) -> bool) {
-        self.heap.retain(|(k, Reverse(e))| keep(f32::from_bits(*k), *e));
-    }
 }
 
 /// Length of the diagonal of quad `f` from corner `k`, divided by sqrt 2.

@@ -76,11 +76,6 @@ impl Curves {
         c
     }
 
-    /// True if there are no curves.
-    pub fn is_empty(&self) -> bool {
-        self.seg.is_empty()
-    }
-
     /// Closest point on segment `s` and its parameter in `[0, 1]`.
     fn on_segment(&self, p: DVec3, s: u32) -> (DVec3, f64) {
         let [a, b] = self.seg[s as usize];

@@ -71,6 +71,7 @@ impl WorkMesh {
     }
 
     /// Live vertices.
+    #[cfg(test)]
     pub fn vertex_count(&self) -> usize {
         self.live_verts
     }

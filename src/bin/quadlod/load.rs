@@ -22,3 +22,42 @@ pub fn load_mesh(path: &Path, repairs: &RepairOptions, quiet: bool) -> anyhow::R
     }
     Ok(checked)
 }
+
+/// A quad mesh ready for simplification, and the surface it must stay on.
+pub struct LoadedQuads {
+    /// The quad mesh `M0` (the input, or its tri-to-quad conversion).
+    pub quads: quadlod::QuadMesh,
+    /// The original triangles when the input was a triangle mesh (the exact reference).
+    pub reference: Option<quadlod::TriMesh>,
+}
+
+/// Loads `path` as a quad mesh: a quad input as it is, a triangle (or mixed) input through
+/// the paper's tri-to-quad conversion (with a progress bar), reporting what was done.
+///
+/// # Errors
+/// As [`load_mesh`], or a failed conversion.
+pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::Ctx) -> anyhow::Result<LoadedQuads> {
+    let checked = load_mesh(path, repairs, ctx.quiet)?;
+    match checked.mesh {
+        quadlod::ValidMesh::Quad(q) => Ok(LoadedQuads { quads: q, reference: None }),
+        quadlod::ValidMesh::Tri(t) => {
+            let bar = ctx.bar(t.triangle_count() as u64, "tri to quad");
+            let mut cb = |p: quadlod::quadrangulate::Progress| {
+                bar.set_length(p.total.max(1) as u64);
+                bar.set_position(p.done as u64);
+            };
+            let q = quadlod::quadrangulate::quadrangulate(&t, &Default::default(), Some(&mut cb))
+                .with_context(|| format!("{}: tri-to-quad conversion failed", path.display()))?;
+            bar.finish_and_clear();
+            if !ctx.quiet {
+                eprintln!(
+                    "{}: {} triangles -> {} quads (tri-to-quad, paper Sec. 6)",
+                    path.display(),
+                    crate::output::thousands(t.triangle_count()),
+                    crate::output::thousands(q.mesh.quad_count())
+                );
+            }
+            Ok(LoadedQuads { quads: q.mesh, reference: Some(t) })
+        }
+    }
+}

@@ -4,8 +4,10 @@
 
 mod convert;
 mod load;
+mod output;
 mod progress;
 mod render;
+mod simplify;
 mod stats;
 mod stub_io;
 
@@ -64,6 +66,18 @@ enum Command {
     /// (each repair is reported on stderr), and writes the result atomically. Pure quad
     /// meshes stay quads; mixed polygons are triangulated.
     Convert(convert::Args),
+    /// Simplify a quad mesh (or a triangle mesh, converted to quads first) to a quad count.
+    ///
+    /// The paper's method (Tarini et al. 2010): the shortest edge or diagonal is collapsed
+    /// first, profitable edge and vertex rotations in between, doublets removed as they
+    /// appear, and tangent-space smoothing that keeps every vertex on the original surface.
+    /// Border vertices slide along the border; sharp border corners stay.
+    ///
+    /// Examples:
+    ///   quadlod simplify bunny.obj --quads 5000 -o bunny5k.obj
+    ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
+    #[command(verbatim_doc_comment)]
+    Simplify(simplify::Args),
 }
 
 fn main() -> ExitCode {
@@ -81,6 +95,7 @@ fn main() -> ExitCode {
         }
         Some(Command::Render(args)) => render::run(args, ctx.quiet),
         Some(Command::Convert(args)) => convert::run(&args, &ctx),
+        Some(Command::Simplify(args)) => simplify::run(&args, &ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,129 @@
+//! `quadlod simplify IN -o OUT (--quads N | --ratio R)`: the paper's quad simplification, with
+//! the tri-to-quad conversion first when IN is a triangle mesh (step 0).
+
+use crate::load::load_quads;
+use crate::output::check_output;
+use crate::progress::Ctx;
+use anyhow::{bail, Context};
+use quadlod::io::{self, WriteOptions};
+use quadlod::oplog::NullSink;
+use quadlod::simplify::{Options, Phase, Simplifier, Target};
+use quadlod::RepairOptions;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `quadlod simplify`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Input mesh (.obj, .ply, .off, .gltf, .glb): a pure quad mesh, or a triangle mesh (or
+    /// mixed polygons, triangulated) that is converted to quads first (paper Sec. 6).
+    pub input: PathBuf,
+    /// Output quad mesh (.obj, .ply or .off; written atomically, never over the input).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Stop at this many quads.
+    #[arg(long, conflicts_with = "ratio", required_unless_present_any = ["ratio", "coarsest"])]
+    pub quads: Option<usize>,
+    /// Stop at this fraction of the input's quads (e.g. 0.1).
+    #[arg(long, conflicts_with = "coarsest")]
+    pub ratio: Option<f64>,
+    /// Go as far as any legal collapse remains.
+    #[arg(long)]
+    pub coarsest: bool,
+    /// Keep doublets (interior valence-2 vertices) instead of removing them as they appear;
+    /// they can be a good configuration at sharp convex tips (paper Fig. 4).
+    #[arg(long)]
+    pub keep_doublets: bool,
+    /// No edge or vertex rotations (paper Sec. 3.2.1).
+    #[arg(long)]
+    pub no_rotations: bool,
+    /// Skip the final global smoothing (step 3).
+    #[arg(long)]
+    pub no_final_smoothing: bool,
+    /// Local smoothing iterations after each collapse (paper: 20).
+    #[arg(long, default_value_t = Options::default().local_iterations, value_name = "N")]
+    pub local_iterations: usize,
+    /// Border points where the border turns by more than this many degrees stay fixed.
+    #[arg(long, default_value_t = Options::default().border_corner_deg, value_name = "DEG")]
+    pub border_corner_angle: f64,
+    /// Apply no input repairs (any defect is an error).
+    #[arg(long)]
+    pub no_repair: bool,
+    /// Write PLY as ASCII.
+    #[arg(long)]
+    pub ascii: bool,
+}
+
+/// Runs the command.
+pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
+    check_output(&args.input, &args.output)?;
+    if let Some(r) = args.ratio {
+        if !(r > 0.0 && r <= 1.0) {
+            bail!("--ratio must be in (0, 1], got {r}");
+        }
+    }
+    let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
+    let loaded = load_quads(&args.input, &repairs, ctx)?;
+    let m0 = &loaded.quads;
+    let target = match (args.quads, args.ratio) {
+        (Some(n), _) => Target::Quads(n),
+        (None, Some(r)) => Target::Ratio(r),
+        _ => Target::Coarsest,
+    };
+    let opts = Options {
+        keep_doublets: args.keep_doublets,
+        rotations: !args.no_rotations,
+        final_smoothing: !args.no_final_smoothing,
+        local_iterations: args.local_iterations,
+        border_corner_deg: args.border_corner_angle,
+        ..Options::default()
+    };
+    let t0 = Instant::now();
+    let mut s = Simplifier::new(m0, loaded.reference.as_ref(), opts)
+        .with_context(|| format!("{}: cannot simplify", args.input.display()))?;
+    let bar = ctx.bar(1, "smoothing");
+    let mut phase = None;
+    let mut on_progress = |p: quadlod::simplify::Progress| {
+        if phase != Some(p.phase) {
+            phase = Some(p.phase);
+            bar.set_message(match p.phase {
+                Phase::InitialSmoothing => "smoothing",
+                Phase::Simplifying => "simplifying",
+                Phase::FinalSmoothing => "final smoothing",
+            });
+            bar.set_position(0);
+        }
+        bar.set_length(p.total.max(1));
+        bar.set_position(p.done);
+    };
+    let report = s.run(target, &mut NullSink, Some(&mut on_progress));
+    bar.finish_and_clear();
+    let elapsed = t0.elapsed();
+    let out = s.mesh();
+    let mut wopts = WriteOptions::default();
+    wopts.ply_encoding = crate::output::ply_encoding(args.ascii);
+    io::write_mesh(&args.output, &out.to_poly(), &wopts)?;
+    let st = quadlod::metrics::mesh_stats(&out.to_poly())?;
+    let h = st.homeometry.all.as_ref();
+    eprintln!(
+        "{}: {} -> {} quads in {:.2} s ({} diagonal and {} edge collapses, {} rotations, {} doublets removed{})",
+        args.output.display(),
+        report.quads_in,
+        report.quads_out,
+        elapsed.as_secs_f64(),
+        report.diagonal_collapses,
+        report.edge_collapses,
+        report.edge_rotations + report.vertex_rotations,
+        report.doublets_removed,
+        if report.exhausted { "; no legal collapse left" } else { "" }
+    );
+    eprintln!(
+        "  regular {:.1}% (interior), max valence {}, homeometry min {:.3} max {:.3} std {:.3}",
+        st.valence.regular_interior_pct.unwrap_or(0.0),
+        st.valence.max.unwrap_or(0),
+        h.map_or(0.0, |h| h.min),
+        h.map_or(0.0, |h| h.max),
+        h.map_or(0.0, |h| h.std),
+    );
+    Ok(())
+}
