@@ -5,8 +5,9 @@
 //! - **edges**: every unique undirected edge of T (for a triangulated quad mesh this
 //!   includes the split diagonals, as MeshLab sees them). `N` samples are shared out by
 //!   length with a systematic (cumulative, floor) allocation in edge order, each edge
-//!   getting at least one; an edge with `k` samples gets them at `t = (i + 0.5) / k`, so a
-//!   single sample is the midpoint;
+//!   getting at least one; an edge with `k` samples gets them at `t = i / (k + 1)`,
+//!   `i = 1..=k`, as MeshLab's `EdgeUniform` (the endpoints are vertex samples already), so
+//!   a single sample is the midpoint;
 //! - **faces**: `N` samples shared out by area the same way, each triangle getting at
 //!   least `min_face_samples`; a triangle with `k` samples gets the first `k` points of
 //!   the R2 low-discrepancy sequence (Roberts 2018) shifted by a per-triangle offset from
@@ -14,6 +15,15 @@
 //!   `(1 - u, 1 - v)`). This is a stratified, area-uniform and fully deterministic pattern.
 //!
 //! Each sample's distance to the other surface is exact (a [`TriangleBvh`] query).
+//!
+//! **Weights.** The per-element minimums oversample small elements, which would bias
+//! means towards them. So every sample carries a weight: 1 for a vertex,
+//! `length · N / (k · total length)` for one of the `k` samples of an edge, and
+//! `area · N / (k · total area)` for one of the `k` samples of a triangle. The vertex,
+//! edge and face sets thus weigh `V`, `N` and `N` in total, exactly as the `V + N + N`
+//! uniformly distributed samples of MeshLab's filter (vertices, `EdgeUniform`,
+//! `Montecarlo`), and the face-only mean is the area-weighted mean distance. Means and
+//! RMS are weighted; the max is over all samples.
 //! Work is cut into fixed chunks of primitives that depend only on the meshes, each chunk
 //! reduced in order and the chunk results reduced in order, so results are bit-identical
 //! for any number of threads.
@@ -67,12 +77,17 @@ pub struct DirectedDistance {
     pub face_samples: u64,
     /// Largest distance (relative).
     pub max: f64,
-    /// Mean over all samples (relative), as MeshLab's filter reports it.
+    /// Weighted mean over all samples (relative): vertices, edges and faces weigh `V`, `N`
+    /// and `N` (see the module docs), like the samples of MeshLab's filter.
     pub mean: f64,
-    /// Root mean square over all samples (relative).
+    /// Weighted root mean square over all samples (relative).
     pub rms: f64,
-    /// Mean over the face samples only (relative): the area-weighted mean distance of the
-    /// surface, without the weight vertex and edge samples add to edges.
+    /// Mean over the vertex samples (relative).
+    pub mean_vertices: f64,
+    /// Length-weighted mean over the edge samples (relative).
+    pub mean_edges: f64,
+    /// Area-weighted mean over the face samples only (relative): the mean distance of the
+    /// surface, without the extra weight MeshLab's vertex and edge samples give to edges.
     pub mean_faces: f64,
     /// Largest distance in model units.
     pub max_abs: f64,
@@ -94,9 +109,9 @@ pub struct Hausdorff {
     pub reference_to_mesh: DirectedDistance,
     /// Symmetric Hausdorff distance: the larger of the two maxima (relative).
     pub max: f64,
-    /// Mean over the samples of both directions (relative).
+    /// Weighted mean over the samples of both directions (relative).
     pub mean: f64,
-    /// RMS over the samples of both directions (relative).
+    /// Weighted RMS over the samples of both directions (relative).
     pub rms: f64,
 }
 
@@ -129,8 +144,22 @@ struct Plan {
     vertices: Vec<u32>,
     edges: Vec<[u32; 2]>,
     edge_k: Vec<u32>,
+    /// Weight of each sample of an edge: `length · N / (k · total length)`.
+    edge_w: Vec<f64>,
     face_k: Vec<u32>,
+    /// Weight of each sample of a triangle: `area · N / (k · total area)`.
+    face_w: Vec<f64>,
     totals: [u64; 3],
+}
+
+/// Per-sample weights that make `k` samples of each element stand for its share
+/// `weight / total` of a budget of `budget` samples (1 each if the total is not positive).
+fn sample_weights(weights: &[f64], k: &[u32], budget: u64) -> Vec<f64> {
+    let total: f64 = weights.iter().sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return vec![1.0; weights.len()];
+    }
+    weights.iter().zip(k).map(|(&w, &k)| w * budget as f64 / (total * f64::from(k.max(1)))).collect()
 }
 
 /// Systematic allocation of `budget` by `weights`, at least `min` each.
@@ -175,51 +204,88 @@ impl Plan {
             .collect();
         let edge_k = allocate(&lengths, budget, 1);
         let face_k = allocate(&areas, budget, min_face);
+        let edge_w = sample_weights(&lengths, &edge_k, budget);
+        let face_w = sample_weights(&areas, &face_k, budget);
         let totals = [
             vertices.len() as u64,
             edge_k.iter().map(|&k| u64::from(k)).sum(),
             face_k.iter().map(|&k| u64::from(k)).sum(),
         ];
-        Plan { vertices, edges, edge_k, face_k, totals }
+        Plan { vertices, edges, edge_k, edge_w, face_k, face_w, totals }
     }
 }
 
-/// Partial sums of one chunk (or of everything).
+/// Partial sums of one chunk (or of everything). Sums are weighted (see the module docs).
 #[derive(Clone, Copy)]
 struct Acc {
     n: u64,
-    sum: f64,
-    sum_sq: f64,
+    w: f64,
+    wd: f64,
+    wd2: f64,
     max: f64,
     max_at: DVec3,
-    face_n: u64,
-    face_sum: f64,
+    /// Weight and weighted distance sums per sample kind (vertex, edge, face).
+    kind_w: [f64; 3],
+    kind_wd: [f64; 3],
 }
 
 impl Acc {
-    const ZERO: Acc = Acc { n: 0, sum: 0.0, sum_sq: 0.0, max: -1.0, max_at: DVec3::ZERO, face_n: 0, face_sum: 0.0 };
+    const ZERO: Acc =
+        Acc { n: 0, w: 0.0, wd: 0.0, wd2: 0.0, max: -1.0, max_at: DVec3::ZERO, kind_w: [0.0; 3], kind_wd: [0.0; 3] };
 
+    /// Adds a sample at `x` with squared distance `d_sq` and weight `w`; returns the distance.
     #[inline]
-    fn add(&mut self, x: DVec3, d_sq: f64) {
+    fn add(&mut self, x: DVec3, d_sq: f64, w: f64, kind: usize) -> f64 {
         let d = d_sq.sqrt();
+        self.kind_w[kind] += w;
+        self.kind_wd[kind] += w * d;
         self.n += 1;
-        self.sum += d;
-        self.sum_sq += d_sq;
+        self.w += w;
+        self.wd += w * d;
+        self.wd2 += w * d_sq;
         if d > self.max {
             self.max = d;
             self.max_at = x;
         }
+        d
     }
 
     fn merge(&mut self, o: &Acc) {
         self.n += o.n;
-        self.sum += o.sum;
-        self.sum_sq += o.sum_sq;
-        self.face_n += o.face_n;
-        self.face_sum += o.face_sum;
+        self.w += o.w;
+        self.wd += o.wd;
+        self.wd2 += o.wd2;
+        for k in 0..3 {
+            self.kind_w[k] += o.kind_w[k];
+            self.kind_wd[k] += o.kind_wd[k];
+        }
         if o.max > self.max {
             self.max = o.max;
             self.max_at = o.max_at;
+        }
+    }
+
+    fn mean(&self) -> f64 {
+        if self.w > 0.0 {
+            self.wd / self.w
+        } else {
+            0.0
+        }
+    }
+
+    fn kind_mean(&self, kind: usize) -> f64 {
+        if self.kind_w[kind] > 0.0 {
+            self.kind_wd[kind] / self.kind_w[kind]
+        } else {
+            0.0
+        }
+    }
+
+    fn rms(&self) -> f64 {
+        if self.w > 0.0 {
+            (self.wd2 / self.w).sqrt()
+        } else {
+            0.0
         }
     }
 }
@@ -281,35 +347,34 @@ fn directed(from: &Surface, to: &Surface, plan: &Plan, seed: u64, progress: &Pro
         .map(|item| {
             let mut acc = Acc::ZERO;
             let mut hint = u32::MAX;
-            let mut query = |x: DVec3, acc: &mut Acc| {
+            let mut query = |x: DVec3, w: f64, kind: usize, acc: &mut Acc| {
                 let (d, t) = to.bvh.distance_sq_hinted(x, hint);
                 hint = t;
-                acc.add(x, d);
-                d
+                acc.add(x, d, w, kind)
             };
             match *item {
                 Item::Vertices(s, e) => {
                     for &v in &plan.vertices[s..e] {
-                        query(p[v as usize], &mut acc);
+                        query(p[v as usize], 1.0, 0, &mut acc);
                     }
                 }
                 Item::Edges(s, e) => {
-                    for (&[a, b], &k) in plan.edges[s..e].iter().zip(&plan.edge_k[s..e]) {
-                        let (pa, pb) = (p[a as usize], p[b as usize]);
+                    for j in s..e {
+                        let [a, b] = plan.edges[j];
+                        let (pa, pb, k, w) = (p[a as usize], p[b as usize], plan.edge_k[j], plan.edge_w[j]);
                         for i in 0..k {
-                            let t = (f64::from(i) + 0.5) / f64::from(k);
-                            query(pa + (pb - pa) * t, &mut acc);
+                            let t = (f64::from(i) + 1.0) / (f64::from(k) + 1.0);
+                            query(pa + (pb - pa) * t, w, 1, &mut acc);
                         }
                     }
                 }
                 Item::Faces(s, e) => {
                     for t in s..e {
                         let [a, b, c] = from.tris[t].map(|v| p[v as usize]);
+                        let wt = plan.face_w[t];
                         for i in 0..plan.face_k[t] {
                             let (v, w) = face_sample(seed, t as u32, i);
-                            let d = query(a + (b - a) * v + (c - a) * w, &mut acc);
-                            acc.face_n += 1;
-                            acc.face_sum += d.sqrt();
+                            query(a + (b - a) * v + (c - a) * w, wt, 2, &mut acc);
                         }
                     }
                 }
@@ -342,16 +407,17 @@ impl Progress<'_> {
 }
 
 fn finish(acc: &Acc, totals: [u64; 3], diag: f64) -> DirectedDistance {
-    let n = acc.n.max(1) as f64;
     DirectedDistance {
         samples: acc.n,
         vertex_samples: totals[0],
         edge_samples: totals[1],
         face_samples: totals[2],
         max: acc.max.max(0.0) / diag,
-        mean: acc.sum / n / diag,
-        rms: (acc.sum_sq / n).sqrt() / diag,
-        mean_faces: acc.face_sum / acc.face_n.max(1) as f64 / diag,
+        mean: acc.mean() / diag,
+        rms: acc.rms() / diag,
+        mean_vertices: acc.kind_mean(0) / diag,
+        mean_edges: acc.kind_mean(1) / diag,
+        mean_faces: acc.kind_mean(2) / diag,
         max_abs: acc.max.max(0.0),
         max_at: acc.max_at.to_array(),
     }
@@ -382,15 +448,14 @@ pub(super) fn two_sided(
     let diag = if diag > 0.0 { diag } else { 1.0 };
     let mut both = m2r;
     both.merge(&r2m);
-    let n = both.n.max(1) as f64;
     Hausdorff {
         reference_bbox_diagonal: diag,
         samples_param: budget,
         mesh_to_reference: finish(&m2r, plan_m.totals, diag),
         reference_to_mesh: finish(&r2m, plan_r.totals, diag),
         max: both.max.max(0.0) / diag,
-        mean: both.sum / n / diag,
-        rms: (both.sum_sq / n).sqrt() / diag,
+        mean: both.mean() / diag,
+        rms: both.rms() / diag,
     }
 }
 

@@ -75,9 +75,10 @@
 //! defaults to `10 · max(#triangles)` clamped to `[1e5, 2e6]` like the evaluator's
 //! `samplenum`; details in [`HausdorffOptions`]), and every sample's exact distance to the
 //! other surface is found with a [`crate::surface::TriangleBvh`]. Per direction: max, mean
-//! and RMS over all samples (as MeshLab reports them) and the mean over face samples only
-//! (the area-weighted mean; MeshLab's mean gives edges extra weight); symmetric: the max
-//! of both maxima, mean and RMS over the samples of both directions. All are fractions of
+//! and RMS over all samples, weighted so that vertices, edges and faces count `V`, `N` and
+//! `N` like the samples of MeshLab's filter (which is what the evaluator reports), and the
+//! area-weighted mean over face samples only (MeshLab's mean gives edges extra weight);
+//! symmetric: the max of both maxima, mean and RMS over the samples of both directions. All are fractions of
 //! the **reference's** bounding-box diagonal (of the vertices its triangles use). Table 1's
 //! "Dist 10⁻³" behaves as the symmetric mean. The evaluator uses MeshLab, which samples
 //! faces by Monte Carlo and computes in `f32`; expect agreement to a few percent on means

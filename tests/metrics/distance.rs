@@ -105,8 +105,8 @@ fn prism_against_cylinder_matches_analytic_gap() {
 ///   `I = ∫₀^{π/3} ((d² + a² sec² φ)^{3/2} − d³) / 3 dφ` over one of the six right
 ///   triangles around the centre (a = 1/√6 the face's inradius);
 /// - mean over an edge (from e_x to e_y): `1 − ∫₀¹ sqrt(1 − 2t + 2t²) dt`; vertices: 0.
-///   MeshLab-style all-sample mean = (edge samples · edge mean + face samples · face
-///   mean) / all samples.
+///   MeshLab-style all-sample mean = (N · edge mean + N · face mean) / (6 + 2N): the
+///   vertex, edge and face samples weigh 6, N and N.
 #[test]
 fn octahedron_against_sphere_matches_analytic_gap() {
     let (d, a) = (1.0 / 3f64.sqrt(), 1.0 / 6f64.sqrt());
@@ -128,7 +128,8 @@ fn octahedron_against_sphere_matches_analytic_gap() {
     );
     assert!(within(c2f.max * diag, max, 0.05), "{} vs {max}", c2f.max * diag);
     assert!(within(c2f.mean_faces * diag, face_mean, 0.05), "{} vs {face_mean}", c2f.mean_faces * diag);
-    let all_mean = (c2f.edge_samples as f64 * edge_mean + c2f.face_samples as f64 * face_mean) / c2f.samples as f64;
+    let n = r.samples_param as f64;
+    let all_mean = (n * edge_mean + n * face_mean) / (6.0 + 2.0 * n);
     assert!(within(c2f.mean * diag, all_mean, 0.05), "{} vs {all_mean}", c2f.mean * diag);
     assert!(within(r.reference_to_mesh.max * diag, max, 0.05));
     assert!(within(r.max * diag, max, 0.05));

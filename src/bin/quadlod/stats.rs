@@ -226,10 +226,12 @@ fn print_table(out: &mut impl Write, args: &StatsArgs, s: &Stats, t: &Timing) ->
                 out,
                 name,
                 format!(
-                    "max {:.4} mean {:.4} rms {:.4} face-mean {:.4} ({} samples)",
+                    "max {:.4} mean {:.4} rms {:.4}; means of vertex/edge/face samples {:.4}/{:.4}/{:.4} ({} samples)",
                     1e3 * dd.max,
                     1e3 * dd.mean,
                     1e3 * dd.rms,
+                    1e3 * dd.mean_vertices,
+                    1e3 * dd.mean_edges,
                     1e3 * dd.mean_faces,
                     dd.samples
                 ),
