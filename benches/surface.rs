@@ -132,6 +132,19 @@ fn big(c: &mut Criterion) {
     }
     let (all, cpu) = (t1.elapsed().as_secs_f64(), cpu_time() - c1);
     black_box(s);
+    // the same queries in surface order, each warm-started from the previous answer (how
+    // the Hausdorff sampler and the simplifier query)
+    let mut sorted = qs.clone();
+    sorted.sort_by_key(|&(_, k)| k);
+    let (t2, c2) = (Instant::now(), cpu_time());
+    let mut hint = 0;
+    for &(q, _) in &sorted {
+        let h = bvh.closest_hinted(q, hint);
+        hint = h.triangle;
+        s += h.dist_sq;
+    }
+    let (coh, coh_cpu) = (t2.elapsed().as_secs_f64(), cpu_time() - c2);
+    black_box(s);
     println!(
         "1M-triangle torus: build {:.2} s, depth {}; 1M jittered queries in random order (unhinted): \
          wall {all:.2} s = {:.2} M queries/s, thread CPU {cpu:.2} s = {:.2} M queries/s",
@@ -139,6 +152,12 @@ fn big(c: &mut Criterion) {
         bvh.depth(),
         1.0 / all,
         1.0 / cpu.max(1e-9)
+    );
+    println!(
+        "  same queries in surface order, hinted with the previous answer: wall {coh:.2} s = {:.2} M queries/s, \
+         thread CPU {coh_cpu:.2} s = {:.2} M queries/s",
+        1.0 / coh,
+        1.0 / coh_cpu.max(1e-9)
     );
 }
 
