@@ -225,12 +225,12 @@ impl TriangleBvh {
     /// or NaN `max_dist`.
     #[must_use]
     pub fn closest_within(&self, p: DVec3, max_dist: f64) -> Option<Hit> {
-        if !(max_dist >= 0.0) {
+        if max_dist.is_nan() || max_dist < 0.0 {
             return None;
         }
         let init = Best { d: max_dist * max_dist, ..Best::NONE };
         let best = self.search::<true>(p, init);
-        (best.id != u32::MAX).then(|| Hit { triangle: best.id, point: best.point, bary: best.bary, dist_sq: best.d })
+        (best.id != u32::MAX).then_some(Hit { triangle: best.id, point: best.point, bary: best.bary, dist_sq: best.d })
     }
 
     /// Squared distance to the surface and a triangle realising it, warm-started from
@@ -433,7 +433,8 @@ impl Builder {
         let ext = chi - clo;
         let mut best: Option<(f64, usize, usize)> = None; // (cost, axis, first bin on the right)
         for axis in 0..3 {
-            if !(ext[axis] > 0.0) {
+            // centroids are finite, so the extent is finite and >= 0
+            if ext[axis] <= 0.0 {
                 continue;
             }
             let scale = BINS as f64 / ext[axis];

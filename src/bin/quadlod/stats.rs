@@ -54,9 +54,10 @@ struct Report<'a> {
 /// Runs the command.
 pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
     let t0 = Instant::now();
-    let mesh = quadlod::io::read_mesh(&args.mesh).with_context(|| format!("reading {}", args.mesh.display()))?;
+    // read errors name the file already
+    let mesh = quadlod::io::read_mesh(&args.mesh)?;
     let reference = match &args.reference {
-        Some(p) => Some(quadlod::io::read_mesh(p).with_context(|| format!("reading {}", p.display()))?),
+        Some(p) => Some(quadlod::io::read_mesh(p)?),
         None => None,
     };
     let read = t0.elapsed().as_secs_f64();
@@ -91,8 +92,9 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
             stats: &stats,
             timing_s: timing,
         };
-        serde_json::to_writer_pretty(&mut out, &report)?;
-        writeln!(out)?;
+        // serialise first: write errors (a closed pipe) must reach main as io::Error
+        let text = serde_json::to_string_pretty(&report)?;
+        writeln!(out, "{text}")?;
     } else {
         print_table(&mut out, args, &stats, &timing)?;
     }
