@@ -361,6 +361,50 @@ pub struct Stats {
     pub reference_comparison: Option<ReferenceComparison>,
 }
 
+/// The columns of the paper's Table 1 for one mesh (see [`Stats::table1`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Table1 {
+    /// Number of quads.
+    pub quads: usize,
+    /// Largest vertex valence.
+    pub max_valence: Option<usize>,
+    /// Interior vertices of valence 4, percent of interior vertices.
+    pub regular_pct: Option<f64>,
+    /// Homeometry minimum.
+    pub homeometry_min: Option<f64>,
+    /// Homeometry maximum.
+    pub homeometry_max: Option<f64>,
+    /// Homeometry standard deviation: compare with Table 1's "variance" column.
+    pub homeometry_std: Option<f64>,
+    /// Homeometry population variance.
+    pub homeometry_var: Option<f64>,
+    /// Symmetric mean distance to the reference in 1e-3 of its bbox diagonal: compare with
+    /// Table 1's "Dist 10⁻³" column.
+    pub dist_mean_permille: Option<f64>,
+    /// Symmetric (Hausdorff) max distance in 1e-3 of the reference's bbox diagonal.
+    pub dist_max_permille: Option<f64>,
+}
+
+impl Stats {
+    /// The Table 1 columns, in the paper's order.
+    #[must_use]
+    pub fn table1(&self) -> Table1 {
+        let h = self.homeometry.all.as_ref();
+        let d = self.reference_comparison.as_ref().map(|r| &r.hausdorff);
+        Table1 {
+            quads: self.counts.quads,
+            max_valence: self.valence.max,
+            regular_pct: self.valence.regular_interior_pct,
+            homeometry_min: h.map(|h| h.min),
+            homeometry_max: h.map(|h| h.max),
+            homeometry_std: h.map(|h| h.std),
+            homeometry_var: h.map(|h| h.var),
+            dist_mean_permille: d.map(|d| 1e3 * d.mean),
+            dist_max_permille: d.map(|d| 1e3 * d.max),
+        }
+    }
+}
+
 /// Options of [`stats`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StatsOptions {

@@ -201,3 +201,19 @@ fn progress_reaches_the_total() {
     assert_eq!(done, total);
     assert_eq!(total, h.mesh_to_reference.samples + h.reference_to_mesh.samples);
 }
+
+#[test]
+fn table1_columns_come_from_the_stats() {
+    let m = poly(&[[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.0]], &[&[0, 1, 2, 3]]);
+    let s = stats(&m, Some(&m), &StatsOptions::default(), None).unwrap();
+    let t = s.table1();
+    assert_eq!((t.quads, t.max_valence, t.regular_pct), (1, Some(2), None));
+    let h = s.homeometry.all.unwrap();
+    assert_eq!(
+        (t.homeometry_min, t.homeometry_max, t.homeometry_std, t.homeometry_var),
+        (Some(h.min), Some(h.max), Some(h.std), Some(h.var))
+    );
+    let d = s.reference_comparison.as_ref().unwrap().hausdorff;
+    assert_eq!((t.dist_mean_permille, t.dist_max_permille), (Some(1e3 * d.mean), Some(1e3 * d.max)));
+    assert_eq!(mesh_stats(&m).unwrap().table1().dist_mean_permille, None);
+}

@@ -134,22 +134,22 @@ fn print_table(out: &mut impl Write, args: &StatsArgs, s: &Stats, t: &Timing) ->
         writeln!(out, "reference: {}", r.display())?;
     }
     let c = &s.counts;
-    let h = s.homeometry.all.as_ref();
+    let t1 = s.table1();
     let rc = s.reference_comparison.as_ref();
     writeln!(out, "-- Table 1 --")?;
     row(
         out,
         "#quads",
-        format!("{} of {} faces ({}% quads)", c.quads, c.faces, c.quad_pct.map_or("-".into(), |p| format!("{p:.2}"))),
+        format!("{} of {} faces ({}% quads)", t1.quads, c.faces, c.quad_pct.map_or("-".into(), |p| format!("{p:.2}"))),
     )?;
-    row(out, "max valence", opt(s.valence.max))?;
-    row(out, "% regular (interior, valence 4)", num(s.valence.regular_interior_pct))?;
-    row(out, "homeometry min", num(h.map(|h| h.min)))?;
-    row(out, "homeometry max", num(h.map(|h| h.max)))?;
-    row(out, "homeometry std (Table 1 \"var\")", num(h.map(|h| h.std)))?;
-    row(out, "homeometry variance", num(h.map(|h| h.var)))?;
-    row(out, "Hausdorff mean (1e-3 diag)", num(rc.map(|r| 1e3 * r.hausdorff.mean)))?;
-    row(out, "Hausdorff max (1e-3 diag)", num(rc.map(|r| 1e3 * r.hausdorff.max)))?;
+    row(out, "max valence", opt(t1.max_valence))?;
+    row(out, "% regular (interior, valence 4)", num(t1.regular_pct))?;
+    row(out, "homeometry min", num(t1.homeometry_min))?;
+    row(out, "homeometry max", num(t1.homeometry_max))?;
+    row(out, "homeometry std (Table 1 \"var\")", num(t1.homeometry_std))?;
+    row(out, "homeometry variance", num(t1.homeometry_var))?;
+    row(out, "Hausdorff mean (1e-3 diag)", num(t1.dist_mean_permille))?;
+    row(out, "Hausdorff max (1e-3 diag)", num(t1.dist_max_permille))?;
     writeln!(out, "-- counts --")?;
     row(
         out,
