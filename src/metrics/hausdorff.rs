@@ -14,7 +14,8 @@
 //!   a fixed hash of `(seed, triangle)`, folded into the triangle (`u + v > 1` →
 //!   `(1 - u, 1 - v)`). This is a stratified, area-uniform and fully deterministic pattern.
 //!
-//! Each sample's distance to the other surface is exact (a [`TriangleBvh`] query).
+//! Each sample's distance to the other surface is exact (a [`TriangleBvh`] query,
+//! warm-started from the previous sample's triangle).
 //!
 //! **Weights.** The per-element minimums oversample small elements, which would bias
 //! means towards them. So every sample carries a weight: 1 for a vertex,
@@ -24,12 +25,15 @@
 //! uniformly distributed samples of MeshLab's filter (vertices, `EdgeUniform`,
 //! `Montecarlo`), and the face-only mean is the area-weighted mean distance. Means and
 //! RMS are weighted; the max is over all samples.
-//! Work is cut into fixed chunks of primitives that depend only on the meshes, each chunk
+//!
+//! **Determinism.** Work is cut into fixed chunks of primitives that depend only on the meshes, each chunk
 //! reduced in order and the chunk results reduced in order, so results are bit-identical
 //! for any number of threads.
 
+use super::geometry::triangulate;
 use super::{MetricsError, Role};
 use crate::surface::TriangleBvh;
+use crate::PolyMesh;
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -124,8 +128,18 @@ pub(super) struct Surface<'a> {
 
 impl<'a> Surface<'a> {
     pub fn new(positions: &'a [DVec3], tris: Vec<[u32; 3]>, role: Role) -> Result<Self, MetricsError> {
-        let bvh = TriangleBvh::new(positions, &tris).map_err(|source| MetricsError::Surface { role, source })?;
+        let bvh = TriangleBvh::new(positions, &tris).map_err(|cause| MetricsError::Surface { role, cause })?;
         Ok(Surface { positions, tris, bvh })
+    }
+
+    /// The triangulated surfaces of a mesh and its reference, built in parallel (the
+    /// result does not depend on it). On failure the mesh's error wins.
+    pub fn pair<'m>(mesh: &'m PolyMesh, reference: &'m PolyMesh) -> Result<(Surface<'m>, Surface<'m>), MetricsError> {
+        let (m, r) = rayon::join(
+            || Surface::new(&mesh.positions, triangulate(mesh), Role::Mesh),
+            || Surface::new(&reference.positions, triangulate(reference), Role::Reference),
+        );
+        Ok((m?, r?))
     }
 
     /// Bounding-box diagonal of the vertices used by triangles.

@@ -183,12 +183,12 @@ pub enum MetricsError {
     },
     /// A surface for distance queries could not be built (no triangles, or a used vertex
     /// with a non-finite coordinate).
-    #[error("{role}: cannot measure distances: {source}")]
+    #[error("{role}: cannot measure distances: {cause}")]
     Surface {
         /// Which mesh.
         role: Role,
         /// The cause.
-        source: SurfaceError,
+        cause: SurfaceError,
     },
 }
 
@@ -512,8 +512,7 @@ pub fn hausdorff(
 ) -> Result<Hausdorff, MetricsError> {
     connectivity::check_structure(mesh, Role::Mesh)?;
     connectivity::check_structure(reference, Role::Reference)?;
-    let m = hausdorff::Surface::new(&mesh.positions, geometry::triangulate(mesh), Role::Mesh)?;
-    let r = hausdorff::Surface::new(&reference.positions, geometry::triangulate(reference), Role::Reference)?;
+    let (m, r) = hausdorff::Surface::pair(mesh, reference)?;
     Ok(hausdorff::two_sided(&m, &r, opts, progress))
 }
 

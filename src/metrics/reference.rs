@@ -1,6 +1,6 @@
 //! Comparison of a mesh with its reference: Hausdorff distance, flipped faces, topology.
 
-use super::geometry::{face_areas, newell_normal, triangulate};
+use super::geometry::{face_areas, newell_normal};
 use super::hausdorff::{two_sided, Surface};
 use super::{connectivity, Hausdorff, HausdorffOptions, MetricsError, Role, Stats};
 use crate::PolyMesh;
@@ -126,11 +126,11 @@ pub(super) fn compare(
     progress: Option<&(dyn Fn(u64, u64) + Sync)>,
 ) -> Result<ReferenceComparison, MetricsError> {
     connectivity::check_structure(reference, Role::Reference)?;
-    let ra = connectivity::analyze(reference);
-    let rareas = face_areas(reference);
-    let rarea: f64 = rareas.iter().sum();
-    let surf_m = Surface::new(&mesh.positions, triangulate(mesh), Role::Mesh)?;
-    let surf_r = Surface::new(&reference.positions, triangulate(reference), Role::Reference)?;
+    let ((ra, rarea), surfaces) = rayon::join(
+        || (connectivity::analyze(reference), face_areas(reference).iter().sum::<f64>()),
+        || Surface::pair(mesh, reference),
+    );
+    let (surf_m, surf_r) = surfaces?;
     let hausdorff = two_sided(&surf_m, &surf_r, opts, progress);
     let flipped = with_flipped.then(|| flipped(mesh, &face_areas(mesh), &surf_r));
     let summary = ReferenceSummary {

@@ -24,7 +24,7 @@ fn empty_and_vertex_only_meshes() {
     let s = mesh_stats(&m).unwrap();
     assert_eq!((s.counts.vertices, s.counts.isolated_vertices, s.topology.components), (4, 4, 0));
     let e = hausdorff(&m, &m, &HausdorffOptions::default(), None).unwrap_err();
-    assert!(matches!(e, MetricsError::Surface { role: Role::Mesh, source: SurfaceError::Empty }), "{e}");
+    assert!(matches!(e, MetricsError::Surface { role: Role::Mesh, cause: SurfaceError::Empty }), "{e}");
 }
 
 #[test]
@@ -56,7 +56,7 @@ fn nan_positions_are_measured_and_counted() {
     assert_eq!(s.topology.bbox_diagonal, Some(2f64.sqrt()));
     assert_eq!(s.homeometry.mu, None, "area is NaN");
     let e = hausdorff(&m, &m, &HausdorffOptions::default(), None).unwrap_err();
-    assert!(matches!(e, MetricsError::Surface { source: SurfaceError::NonFiniteCoordinate { vertex: 4, .. }, .. }));
+    assert!(matches!(e, MetricsError::Surface { cause: SurfaceError::NonFiniteCoordinate { vertex: 4, .. }, .. }));
     // a finite mesh with an unused NaN vertex is fine
     let m = poly(&p, &[&[0, 1, 2, 3]]);
     assert!(hausdorff(&m, &m, &HausdorffOptions::with_samples(1000), None).unwrap().max < 1e-12);
