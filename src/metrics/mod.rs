@@ -75,9 +75,10 @@
 //! defaults to `10 · max(#triangles)` clamped to `[1e5, 2e6]` like the evaluator's
 //! `samplenum`; details in [`HausdorffOptions`]), and every sample's exact distance to the
 //! other surface is found with a [`crate::surface::TriangleBvh`]. Per direction: max, mean
-//! and RMS over all samples (as MeshLab reports them) and the mean over face samples only
-//! (the area-weighted mean; MeshLab's mean gives edges extra weight); symmetric: the max
-//! of both maxima, mean and RMS over the samples of both directions. All are fractions of
+//! and RMS over all samples, weighted so that vertices, edges and faces count `V`, `N` and
+//! `N` like the samples of MeshLab's filter (which is what the evaluator reports), and the
+//! area-weighted mean over face samples only (MeshLab's mean gives edges extra weight);
+//! symmetric: the max of both maxima, mean and RMS over the samples of both directions. All are fractions of
 //! the **reference's** bounding-box diagonal (of the vertices its triangles use). Table 1's
 //! "Dist 10⁻³" behaves as the symmetric mean. The evaluator uses MeshLab, which samples
 //! faces by Monte Carlo and computes in `f32`; expect agreement to a few percent on means
@@ -182,12 +183,12 @@ pub enum MetricsError {
     },
     /// A surface for distance queries could not be built (no triangles, or a used vertex
     /// with a non-finite coordinate).
-    #[error("{role}: cannot measure distances: {source}")]
+    #[error("{role}: cannot measure distances: {cause}")]
     Surface {
         /// Which mesh.
         role: Role,
         /// The cause.
-        source: SurfaceError,
+        cause: SurfaceError,
     },
 }
 
@@ -360,6 +361,50 @@ pub struct Stats {
     pub reference_comparison: Option<ReferenceComparison>,
 }
 
+/// The columns of the paper's Table 1 for one mesh (see [`Stats::table1`]).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Table1 {
+    /// Number of quads.
+    pub quads: usize,
+    /// Largest vertex valence.
+    pub max_valence: Option<usize>,
+    /// Interior vertices of valence 4, percent of interior vertices.
+    pub regular_pct: Option<f64>,
+    /// Homeometry minimum.
+    pub homeometry_min: Option<f64>,
+    /// Homeometry maximum.
+    pub homeometry_max: Option<f64>,
+    /// Homeometry standard deviation: compare with Table 1's "variance" column.
+    pub homeometry_std: Option<f64>,
+    /// Homeometry population variance.
+    pub homeometry_var: Option<f64>,
+    /// Symmetric mean distance to the reference in 1e-3 of its bbox diagonal: compare with
+    /// Table 1's "Dist 10⁻³" column.
+    pub dist_mean_permille: Option<f64>,
+    /// Symmetric (Hausdorff) max distance in 1e-3 of the reference's bbox diagonal.
+    pub dist_max_permille: Option<f64>,
+}
+
+impl Stats {
+    /// The Table 1 columns, in the paper's order.
+    #[must_use]
+    pub fn table1(&self) -> Table1 {
+        let h = self.homeometry.all.as_ref();
+        let d = self.reference_comparison.as_ref().map(|r| &r.hausdorff);
+        Table1 {
+            quads: self.counts.quads,
+            max_valence: self.valence.max,
+            regular_pct: self.valence.regular_interior_pct,
+            homeometry_min: h.map(|h| h.min),
+            homeometry_max: h.map(|h| h.max),
+            homeometry_std: h.map(|h| h.std),
+            homeometry_var: h.map(|h| h.var),
+            dist_mean_permille: d.map(|d| 1e3 * d.mean),
+            dist_max_permille: d.map(|d| 1e3 * d.max),
+        }
+    }
+}
+
 /// Options of [`stats`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StatsOptions {
@@ -467,8 +512,7 @@ pub fn hausdorff(
 ) -> Result<Hausdorff, MetricsError> {
     connectivity::check_structure(mesh, Role::Mesh)?;
     connectivity::check_structure(reference, Role::Reference)?;
-    let m = hausdorff::Surface::new(&mesh.positions, geometry::triangulate(mesh), Role::Mesh)?;
-    let r = hausdorff::Surface::new(&reference.positions, geometry::triangulate(reference), Role::Reference)?;
+    let (m, r) = hausdorff::Surface::pair(mesh, reference)?;
     Ok(hausdorff::two_sided(&m, &r, opts, progress))
 }
 

@@ -24,7 +24,7 @@ fn empty_and_vertex_only_meshes() {
     let s = mesh_stats(&m).unwrap();
     assert_eq!((s.counts.vertices, s.counts.isolated_vertices, s.topology.components), (4, 4, 0));
     let e = hausdorff(&m, &m, &HausdorffOptions::default(), None).unwrap_err();
-    assert!(matches!(e, MetricsError::Surface { role: Role::Mesh, source: SurfaceError::Empty }), "{e}");
+    assert!(matches!(e, MetricsError::Surface { role: Role::Mesh, cause: SurfaceError::Empty }), "{e}");
 }
 
 #[test]
@@ -56,7 +56,7 @@ fn nan_positions_are_measured_and_counted() {
     assert_eq!(s.topology.bbox_diagonal, Some(2f64.sqrt()));
     assert_eq!(s.homeometry.mu, None, "area is NaN");
     let e = hausdorff(&m, &m, &HausdorffOptions::default(), None).unwrap_err();
-    assert!(matches!(e, MetricsError::Surface { source: SurfaceError::NonFiniteCoordinate { vertex: 4, .. }, .. }));
+    assert!(matches!(e, MetricsError::Surface { cause: SurfaceError::NonFiniteCoordinate { vertex: 4, .. }, .. }));
     // a finite mesh with an unused NaN vertex is fine
     let m = poly(&p, &[&[0, 1, 2, 3]]);
     assert!(hausdorff(&m, &m, &HausdorffOptions::with_samples(1000), None).unwrap().max < 1e-12);
@@ -200,4 +200,20 @@ fn progress_reaches_the_total() {
     let (done, total) = *last.lock().unwrap();
     assert_eq!(done, total);
     assert_eq!(total, h.mesh_to_reference.samples + h.reference_to_mesh.samples);
+}
+
+#[test]
+fn table1_columns_come_from_the_stats() {
+    let m = poly(&[[0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [2.0, 1.0, 0.0], [0.0, 1.0, 0.0]], &[&[0, 1, 2, 3]]);
+    let s = stats(&m, Some(&m), &StatsOptions::default(), None).unwrap();
+    let t = s.table1();
+    assert_eq!((t.quads, t.max_valence, t.regular_pct), (1, Some(2), None));
+    let h = s.homeometry.all.unwrap();
+    assert_eq!(
+        (t.homeometry_min, t.homeometry_max, t.homeometry_std, t.homeometry_var),
+        (Some(h.min), Some(h.max), Some(h.std), Some(h.var))
+    );
+    let d = s.reference_comparison.as_ref().unwrap().hausdorff;
+    assert_eq!((t.dist_mean_permille, t.dist_max_permille), (Some(1e3 * d.mean), Some(1e3 * d.max)));
+    assert_eq!(mesh_stats(&m).unwrap().table1().dist_mean_permille, None);
 }
