@@ -22,7 +22,23 @@ fn main() {
             _ => files.push(PathBuf::from(a)),
         }
     }
-    println!("{:<18} {:>7} {:>7} {:>6} {:>6} {:>5} {:>6} {:>6} {:>6} {:>6} {:>8} {:>6} {:>6} {:>6}", "mesh", "tris", "quads", "reg%i", "reg%a", "maxv", "hmin", "hmax", "hstd", "hvar", "ms", "left", "paths", "steps");
+    println!(
+        "{:<18} {:>7} {:>7} {:>6} {:>6} {:>5} {:>6} {:>6} {:>6} {:>6} {:>8} {:>6} {:>6} {:>6}",
+        "mesh",
+        "tris",
+        "quads",
+        "reg%i",
+        "reg%a",
+        "maxv",
+        "hmin",
+        "hmax",
+        "hstd",
+        "hvar",
+        "ms",
+        "left",
+        "paths",
+        "steps"
+    );
     for f in files {
         let t = match read::read_tri(&f) {
             Ok(t) => t,

@@ -146,7 +146,8 @@ impl Tris {
             }
             for h in 3 * t..3 * t + 3 {
                 if self.twin[h as usize] == INVALID {
-                    let l = self.pos[self.corner[h as usize] as usize].distance_squared(self.pos[self.dest(h) as usize]);
+                    let l =
+                        self.pos[self.corner[h as usize] as usize].distance_squared(self.pos[self.dest(h) as usize]);
                     // strictly greater: ties keep the lowest half-edge
                     if l > best[c].0 {
                         best[c] = (l, h);
@@ -157,7 +158,9 @@ impl Tris {
         let mut splits = Vec::new();
         for c in 0..nc {
             if count[c] == 2 && comps.closed[c] && !self.can_pair(3 * first[c]) {
-                return Err(QuadrangulateError::ClosedPillow { triangles: [first[c], self.twin[3 * first[c] as usize] / 3] });
+                return Err(QuadrangulateError::ClosedPillow {
+                    triangles: [first[c], self.twin[3 * first[c] as usize] / 3],
+                });
             }
             if count[c] % 2 == 1 {
                 // an odd component always has a border: a closed one has 3F = 2E
@@ -218,9 +221,9 @@ mod tests {
     fn odd_strip_gets_one_split_and_stays_consistent() {
         let m = strip(5);
         let mut t = Tris::from_mesh(&m);
-        let comps = t.components();
+        let mut comps = t.components();
         assert_eq!(comps.closed, vec![false]);
-        let s = t.split_odd_components(&comps).unwrap();
+        let s = t.split_odd_components(&mut comps).unwrap();
         assert_eq!(s.len(), 1);
         assert_eq!(t.count(), 6);
         for h in 0..t.corner.len() as u32 {

@@ -55,7 +55,12 @@ pub(crate) struct CrawlStats {
     pub max_distance: usize,
     /// Quads marked forbidden because no progressing split existed.
     pub forbidden: usize,
+    /// Non-progressing moves made when every route was forbidden.
+    pub escapes: usize,
 }
+
+/// At most this many escape moves per run; then the crawl reports [`Blocked`].
+pub(crate) const ESCAPE_LIMIT: usize = 4096;
 
 /// The crawl could not bring triangle `face` to any other triangle.
 #[derive(Debug, Clone, Copy)]
@@ -104,18 +109,18 @@ fn bump(s: &mut u32, arr: &mut [u32]) {
 }
 
 /// Runs step 2 on every triangle of `mx`. `tick(done, total)` reports progress.
-pub(crate) fn crawl(mx: &mut Mixed, mut tick: impl FnMut(usize, usize)) -> Result<CrawlStats, Blocked> {
+pub(crate) fn crawl(
+    mx: &mut Mixed,
+    escape_limit: usize,
+    mut tick: impl FnMut(usize, usize),
+) -> Result<CrawlStats, Blocked> {
     let nf = mx.face_count();
     let mut st = CrawlStats::default();
     let free: Vec<u32> = (0..nf as u32).filter(|&f| mx.arity[f as usize] == 3).collect();
-    let mut lab = Labels {
-        stamp: vec![0; nf],
-        cur: 0,
-        dist: vec![0; nf],
-        forbid: vec![0; nf],
-        forbid_cur: 0,
-        queue: Vec::new(),
-    };
+    let mut escapes = escape_limit;
+    let mut rng = 0x9E37_79B9_7F4A_7C15u64;
+    let mut lab =
+        Labels { stamp: vec![0; nf], cur: 0, dist: vec![0; nf], forbid: vec![0; nf], forbid_cur: 0, queue: Vec::new() };
     for (i, &ti) in free.iter().enumerate() {
         if i % 256 == 0 {
             tick(i, free.len());
@@ -124,9 +129,17 @@ pub(crate) fn crawl(mx: &mut Mixed, mut tick: impl FnMut(usize, usize)) -> Resul
             continue;
         }
         bump(&mut lab.forbid_cur, &mut lab.forbid);
+        let mut blocked = None;
         while mx.arity[ti as usize] == 3 {
             let Some(tj) = bfs(mx, &mut lab, ti) else {
-                return Err(Blocked { face: ti });
+                // every route is forbidden: move one of the two triangles anywhere it can go,
+                // which changes the edges around it, and search again from scratch
+                if escapes == 0 || !escape(mx, &lab, [ti, blocked.unwrap_or(ti)], &mut rng, &mut st) {
+                    return Err(Blocked { face: ti });
+                }
+                escapes -= 1;
+                bump(&mut lab.forbid_cur, &mut lab.forbid);
+                continue;
             };
             let d = lab.get(tj).unwrap_or(0) as usize;
             match walk(mx, &mut lab, tj, &mut st) {
@@ -137,12 +150,42 @@ pub(crate) fn crawl(mx: &mut Mixed, mut tick: impl FnMut(usize, usize)) -> Resul
                 Err(q) => {
                     lab.forbid[q as usize] = lab.forbid_cur;
                     st.forbidden += 1;
+                    blocked = Some(tj);
                 }
             }
         }
     }
     tick(free.len(), free.len());
     Ok(st)
+}
+
+/// Makes one valid move of triangle `ts[0]` or `ts[1]` (chosen by `rng`) into any quad
+/// next to it, progressing or not. Returns false if neither can move.
+fn escape(mx: &mut Mixed, lab: &Labels, ts: [u32; 2], rng: &mut u64, st: &mut CrawlStats) -> bool {
+    let mut moves = Vec::new();
+    for (i, &t) in ts.iter().enumerate() {
+        if (i == 1 && t == ts[0]) || mx.arity[t as usize] != 3 {
+            continue;
+        }
+        for ht in mx.halfedges(t) {
+            let o = mx.twin(ht);
+            if o != INVALID && mx.arity[(o / 4) as usize] == 4 {
+                moves.extend(candidates(mx, lab, ht).into_iter().map(|m| (t, m)));
+            }
+        }
+    }
+    if moves.is_empty() {
+        return false;
+    }
+    // xorshift64: deterministic
+    *rng ^= *rng << 13;
+    *rng ^= *rng >> 7;
+    *rng ^= *rng << 17;
+    let (t, mv) = moves[(*rng % moves.len() as u64) as usize];
+    let q = mx.twin(mv.ht) / 4;
+    apply(mx, mv, t, q, st);
+    st.escapes += 1;
+    true
 }
 
 /// Labels faces by breadth-first distance from `ti` (not crossing forbidden faces) and
@@ -291,5 +334,78 @@ fn apply(mx: &mut Mixed, mv: Move, t: u32, q: u32, st: &mut CrawlStats) -> u32 {
             st.rotations += 1;
             mx.rotate(x, u, outer, mv.k, t, q)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::quadrangulate::border::Tris;
+    use crate::quadrangulate::pairing::Matching;
+    use crate::TriMesh;
+    use glam::DVec3;
+
+    /// A fan of `k` triangles around vertex 0 (open, or closed into a cone with a base).
+    fn fan(k: u32) -> TriMesh {
+        let mut p = vec![DVec3::ZERO];
+        for i in 0..k {
+            let a = std::f64::consts::TAU * i as f64 / k as f64;
+            p.push(DVec3::new(a.cos(), a.sin(), 0.0));
+        }
+        let f: Vec<[u32; 3]> = (0..k).map(|i| [0, 1 + i, 1 + (i + 1) % k]).collect();
+        TriMesh::from_faces(p, &f).unwrap()
+    }
+
+    fn run_matching(m: &TriMesh, pairs: &[(u32, u32)]) -> (Mixed, CrawlStats) {
+        let tris = Tris::from_mesh(m);
+        let mut mt = Matching { mate: vec![INVALID; tris.count()] };
+        for &(a, b) in pairs {
+            mt.mate[a as usize] = b;
+            mt.mate[b as usize] = a;
+        }
+        let comp = vec![0; tris.count()];
+        let mut mx = Mixed::from_matching(&tris, &mt, &comp);
+        mx.check().unwrap();
+        let st = crawl(&mut mx, ESCAPE_LIMIT, |_, _| {}).unwrap();
+        mx.check().unwrap();
+        assert!(mx.quads().is_some(), "a triangle is left");
+        (mx, st)
+    }
+
+    #[test]
+    fn triangles_on_both_sides_of_a_quad_crawl_through_it() {
+        // fan of 4: pair (1,2); triangles 0 and 3 are adjacent → merge directly
+        let (_, st) = run_matching(&fan(4), &[(1, 2)]);
+        assert_eq!(st.merges, 1);
+        // fan of 6 with pairs (1,2), (4,5): triangles 0 and 3 are separated by quads
+        let (mx, st) = run_matching(&fan(6), &[(1, 2), (4, 5)]);
+        assert_eq!(st.merges, 1);
+        assert!(st.steps >= 1);
+        assert_eq!(mx.quads().unwrap().len(), 3);
+    }
+
+    #[test]
+    fn doublet_rotation() {
+        // vertex 0 has valence 3 (triangles A, B, C); A+B are paired, so C shares two edges
+        // with that quad and vertex 0 is a doublet. E is free on the other side of the quad:
+        //
+        //        6
+        //       / \
+        //      2---4          A = (0,1,2)  B = (0,2,3)  C = (0,3,1)
+        //    / |\ A \         E = (2,5,3)  D = (1,4,2)  G = (2,4,6), D+G paired
+        //   5 B| 0---1
+        //    \ |/ C /
+        //      3----
+        let p = [(0.0, 0.0), (1.0, 0.0), (-0.5, 0.8), (-0.5, -0.8), (0.6, 1.0), (-1.2, 0.0), (0.0, 1.8)];
+        let m = TriMesh::from_faces(
+            p.iter().map(|&(x, y)| DVec3::new(x, y, 0.0)).collect(),
+            &[[0, 1, 2], [0, 2, 3], [2, 5, 3], [0, 3, 1], [1, 4, 2], [2, 4, 6]],
+        )
+        .unwrap();
+        // slots: AB = 0, E = 1, C = 2, DG = 3; the crawl starts from E and moves C
+        let (mx, st) = run_matching(&m, &[(0, 1), (4, 5)]);
+        assert_eq!(st.rotations, 1, "{st:?}");
+        assert_eq!(st.merges, 1);
+        assert_eq!(mx.quads().unwrap().len(), 3);
     }
 }

@@ -55,7 +55,12 @@ impl Mixed {
             let f = verts.len() as u32;
             comp.push(comp_of_tri[t as usize]);
             if u == INVALID {
-                verts.push([tris.corner[3 * t as usize], tris.corner[3 * t as usize + 1], tris.corner[3 * t as usize + 2], INVALID]);
+                verts.push([
+                    tris.corner[3 * t as usize],
+                    tris.corner[3 * t as usize + 1],
+                    tris.corner[3 * t as usize + 2],
+                    INVALID,
+                ]);
                 arity.push(3);
                 for j in 0..3 {
                     to_mixed[3 * t as usize + j] = 4 * f + j as u32;
@@ -63,7 +68,12 @@ impl Mixed {
             } else {
                 let h = shared_halfedge(tris, t, u);
                 let o = tris.twin[h as usize];
-                let hs = [super::border::next3(h), super::border::prev3(h), super::border::next3(o), super::border::prev3(o)];
+                let hs = [
+                    super::border::next3(h),
+                    super::border::prev3(h),
+                    super::border::next3(o),
+                    super::border::prev3(o),
+                ];
                 verts.push(hs.map(|x| tris.corner[x as usize]));
                 arity.push(4);
                 for (j, &x) in hs.iter().enumerate() {

@@ -108,6 +108,8 @@ pub struct Report {
     pub max_crawl_distance: usize,
     /// Quads the crawl had to route around (no progressing split existed).
     pub crawl_detours: usize,
+    /// Non-progressing moves the crawl made when every route was blocked.
+    pub crawl_escapes: usize,
     /// True if the conversion was redone with unlimited augmenting paths because the crawl
     /// got stuck on a surface with handles.
     pub redone: bool,
@@ -191,7 +193,9 @@ pub enum QuadrangulateError {
         triangles: [u32; 2],
     },
     /// The crawl could not pair a triangle (only possible on an open surface with handles).
-    #[error("the crawl could not pair {triangles_left} triangles of component {component} (an open surface with handles)")]
+    #[error(
+        "the crawl could not pair {triangles_left} triangles of component {component} (an open surface with handles)"
+    )]
     Stuck {
         /// The component (in order of its lowest triangle).
         component: u32,
@@ -223,6 +227,17 @@ pub enum QuadrangulateError {
 pub fn quadrangulate(
     mesh: &TriMesh,
     options: &Options,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<Quadrangulation, QuadrangulateError> {
+    run(mesh, options, crawl::ESCAPE_LIMIT, progress)
+}
+
+/// [`quadrangulate`] with a given limit on the crawl's escape moves (tests use 0 to reach
+/// the fallbacks).
+fn run(
+    mesh: &TriMesh,
+    options: &Options,
+    escape_limit: usize,
     mut progress: Option<&mut dyn FnMut(Progress)>,
 ) -> Result<Quadrangulation, QuadrangulateError> {
     let mut report = |stage: Stage, done: usize, total: usize| {
@@ -260,17 +275,19 @@ pub fn quadrangulate(
         rep.augmenting_paths = aug.paths;
         rep.augmented_pairs = aug.pairs_changed;
         rep.crawled_triangles = left;
-        match crawl::crawl(&mut mx, |d, t| report(Stage::Crawling, d, t)) {
+        match crawl::crawl(&mut mx, escape_limit, |d, t| report(Stage::Crawling, d, t)) {
             Ok(st) => {
                 rep.crawl_steps = st.steps;
                 rep.crawl_rotations = st.rotations;
                 rep.max_crawl_distance = st.max_distance;
                 rep.crawl_detours = st.forbidden;
+                rep.crawl_escapes = st.escapes;
                 break (mx, st);
             }
             Err(b) if redo => {
                 let component = mx.comp[b.face as usize];
-                let triangles_left = (0..mx.face_count()).filter(|&f| mx.arity[f] == 3 && mx.comp[f] == component).count();
+                let triangles_left =
+                    (0..mx.face_count()).filter(|&f| mx.arity[f] == 3 && mx.comp[f] == component).count();
                 return Err(QuadrangulateError::Stuck { component, triangles_left });
             }
             Err(_) => {
@@ -280,9 +297,116 @@ pub fn quadrangulate(
         }
     };
     report(Stage::Output, 0, 1);
-    let quads = mx.quads().ok_or(QuadrangulateError::Internal(MeshError::WrongArity { face: 0, arity: 3, expected: 4 }))?;
+    let quads =
+        mx.quads().ok_or(QuadrangulateError::Internal(MeshError::WrongArity { face: 0, arity: 3, expected: 4 }))?;
     rep.quads_out = quads.len();
     let out = QuadMesh::from_faces(mx.pos, &quads).map_err(QuadrangulateError::Internal)?;
     report(Stage::Output, 1, 1);
     Ok(Quadrangulation { mesh: out, report: rep, border_splits: splits, input_vertex_count: mesh.vertex_count() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// Two open tori of 16 triangles (genus 1, one border loop) on which the crawl gets
+    /// blocked: found by a random search over flipped coarse tori (`examples/probe_blocked`).
+    fn blocked_open_torus(which: usize) -> TriMesh {
+        let (p, f): (&[[f64; 3]], &[[u32; 3]]) = match which {
+            0 => (
+                &[
+                    [-1.4822245766113225, -2.6185429563979694, 0.008922589837152035],
+                    [-1.4989192074492068, 2.616396949377562, 0.0020683596334853615],
+                    [2.010354280572988, 0.02457981765213545, -1.005896531823245],
+                    [1.999657103211653, 0.007350510629482582, 0.9955250730531628],
+                    [-1.0247387363716156, -1.7387813789708175, -1.0108441917012962],
+                    [0.9784949012129799, -0.016660089818698025, -0.014690078397166644],
+                    [-1.0045727450509225, 1.7105645132018865, 1.0242920119992864],
+                    [-0.4857579252499407, 0.8553511425149504, 0.01464567028634938],
+                    [-0.9792932507456943, 1.7413369785409332, -1.002596709375341],
+                    [-1.0031572882190465, -1.712159534922737, 1.0084921459138887],
+                    [-0.48752826575976216, -0.8492150623556092, 0.018505453465734345],
+                    [3.000110965583485, -0.00414573364366676, -0.013157786666128962],
+                ],
+                &[
+                    [0, 1, 2],
+                    [3, 0, 4],
+                    [0, 3, 5],
+                    [3, 6, 7],
+                    [3, 7, 8],
+                    [6, 9, 10],
+                    [6, 10, 4],
+                    [8, 5, 3],
+                    [5, 8, 2],
+                    [6, 4, 0],
+                    [0, 7, 6],
+                    [5, 2, 4],
+                    [4, 10, 5],
+                    [2, 8, 0],
+                    [0, 8, 7],
+                    [4, 11, 3],
+                ],
+            ),
+            _ => (
+                &[
+                    [0.005308409765959647, -2.9849703226392195, -0.01174215524038002],
+                    [0.017149368400283378, 1.5201047231538214, 0.846426804324429],
+                    [-0.01497876915157129, 1.483786465816789, -0.8889868879186188],
+                    [-1.5011252776847488, -0.020379340144499297, 0.8559634318611253],
+                    [-0.020234006526487016, -1.5178008655008968, -0.8849704166778908],
+                    [-1.5078746029981263, -0.005315782731100727, -0.8421701725387851],
+                    [-0.019595851901991417, -1.4936627569134677, 0.8702920412026643],
+                    [-0.004110650516440822, 3.0156033957138813, 0.016340684498686416],
+                    [3.005339995514728, -0.00859469156517445, -0.006417184047254183],
+                    [1.4868256632357302, 0.0016212659258178332, -0.8446270386006304],
+                    [1.5109551478037588, -0.0025420589243080162, 0.8480221341272495],
+                    [-3.016979406742625, -0.008869795373103338, -0.005483840170503768],
+                ],
+                &[
+                    [0, 1, 2],
+                    [3, 4, 5],
+                    [6, 3, 7],
+                    [0, 8, 1],
+                    [0, 2, 9],
+                    [1, 7, 3],
+                    [1, 5, 2],
+                    [3, 6, 4],
+                    [5, 1, 3],
+                    [9, 10, 0],
+                    [9, 7, 1],
+                    [9, 2, 5],
+                    [5, 11, 7],
+                    [5, 7, 9],
+                    [5, 4, 8],
+                    [8, 0, 5],
+                ],
+            ),
+        };
+        TriMesh::from_faces(p.iter().map(|&a| DVec3::from_array(a)).collect(), f).unwrap()
+    }
+
+    #[test]
+    fn blocked_crawl_escapes() {
+        for which in 0..2 {
+            let m = blocked_open_torus(which);
+            assert_eq!((m.genus(), m.border_loops().len()), (1, 1));
+            let q = quadrangulate(&m, &Options { augment_budget: 0 }, None).unwrap();
+            assert_eq!(q.mesh.quad_count(), 8);
+            assert!(q.report.crawl_escapes > 0 && q.report.crawl_detours > 0, "{:?}", q.report);
+            assert!(!q.report.redone);
+        }
+    }
+
+    #[test]
+    fn without_escapes_the_redo_or_the_error_is_reached() {
+        // the second torus is finished by the redo's maximum matching
+        let q = run(&blocked_open_torus(1), &Options { augment_budget: 0 }, 0, None).unwrap();
+        assert!(q.report.redone);
+        assert_eq!(q.mesh.quad_count(), 8);
+        // the first one is not: its maximum matching leaves two triangles the crawl cannot join
+        let e = run(&blocked_open_torus(0), &Options { augment_budget: 0 }, 0, None).unwrap_err();
+        assert_eq!(e, QuadrangulateError::Stuck { component: 0, triangles_left: 2 });
+        assert!(e.to_string().contains("could not pair 2 triangles"), "{e}");
+    }
 }

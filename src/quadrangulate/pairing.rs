@@ -209,7 +209,8 @@ impl Augmenter {
                     continue;
                 }
                 let mt = m.mate[to as usize];
-                let to_outer = to == root || (mt != INVALID && self.seen[mt as usize] == self.stamp && self.parent[mt as usize] != INVALID);
+                let to_outer = to == root
+                    || (mt != INVALID && self.seen[mt as usize] == self.stamp && self.parent[mt as usize] != INVALID);
                 if to_outer {
                     let cur = self.lca(m, v, to);
                     Self::bump(&mut self.blossom_stamp, &mut self.blossom);

@@ -51,7 +51,8 @@ fn off(s: &str) -> Result<(Vec<DVec3>, Vec<Vec<u32>>), String> {
     if !head.ends_with("OFF") {
         return Err("not an OFF file".into());
     }
-    let mut num = || -> Result<f64, String> { toks.next().ok_or("truncated OFF")?.parse::<f64>().map_err(|e| e.to_string()) };
+    let mut num =
+        || -> Result<f64, String> { toks.next().ok_or("truncated OFF")?.parse::<f64>().map_err(|e| e.to_string()) };
     let (nv, nf, _) = (num()? as usize, num()? as usize, num()?);
     let mut p = Vec::with_capacity(nv);
     for _ in 0..nv {

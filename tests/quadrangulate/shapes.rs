@@ -140,7 +140,8 @@ pub fn torus(n: u32, m: u32) -> TriMesh {
     let mut p = Vec::new();
     for j in 0..m {
         for i in 0..n {
-            let (u, v) = (2.0 * std::f64::consts::PI * i as f64 / n as f64, 2.0 * std::f64::consts::PI * j as f64 / m as f64);
+            let (u, v) =
+                (2.0 * std::f64::consts::PI * i as f64 / n as f64, 2.0 * std::f64::consts::PI * j as f64 / m as f64);
             p.push(DVec3::new((2.0 + v.cos()) * u.cos(), (2.0 + v.cos()) * u.sin(), v.sin()));
         }
     }
@@ -330,7 +331,8 @@ pub fn flipped(m: &TriMesh, flips: usize, jitter: f64, rng: &mut Rng) -> TriMesh
         // t0 = (x, y, c), t1 = (y, x, d) → (c, x, d), (d, y, c)
         let n0 = [c, x, d];
         let n1 = [d, y, c];
-        let area = |t: [u32; 3]| (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]).length();
+        let area =
+            |t: [u32; 3]| (p[t[1] as usize] - p[t[0] as usize]).cross(p[t[2] as usize] - p[t[0] as usize]).length();
         if area(n0) < 1e-9 || area(n1) < 1e-9 {
             continue;
         }
@@ -403,4 +405,26 @@ pub fn patch(m: &TriMesh, radius: usize, rng: &mut Rng) -> Option<TriMesh> {
         f.push(tri);
     }
     TriMesh::from_faces(p, &f).ok()
+}
+
+/// Midpoint subdivision (1 → 4) of any triangle mesh, `times` times.
+pub fn subdivide(m: &TriMesh, times: u32) -> TriMesh {
+    let mut p = m.positions().to_vec();
+    let mut f: Vec<[u32; 3]> = m.faces().collect();
+    for _ in 0..times {
+        let mut mid: HashMap<(u32, u32), u32> = HashMap::with_capacity(f.len() * 2);
+        let mut nf = Vec::with_capacity(f.len() * 4);
+        for &[a, b, c] in &f {
+            let mut m = |x: u32, y: u32| -> u32 {
+                *mid.entry((x.min(y), x.max(y))).or_insert_with(|| {
+                    p.push((p[x as usize] + p[y as usize]) * 0.5);
+                    (p.len() - 1) as u32
+                })
+            };
+            let (ab, bc, ca) = (m(a, b), m(b, c), m(c, a));
+            nf.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        f = nf;
+    }
+    mesh(p, &f)
 }

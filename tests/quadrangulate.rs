@@ -1,0 +1,352 @@
+//! Integration tests of `quadlod::quadrangulate` (issue 3): every conversion is checked
+//! for exactly n/2 quads, the mesh invariants, unchanged topology, vertex provenance and
+//! orientation.
+
+mod measure;
+mod read;
+pub mod shapes;
+
+use glam::DVec3;
+use proptest::prelude::*;
+use quadlod::quadrangulate::{quadrangulate, Options, Quadrangulation, VertexOrigin};
+use quadlod::TriMesh;
+use shapes::Rng;
+use std::collections::HashSet;
+use std::path::Path;
+
+const SHARED: &str = "../shared/data/meshes";
+
+/// The option sets every shape is converted with: the default, the paper's method (no
+/// augmenting paths: everything step 1's greedy leaves is crawled) and a tiny budget.
+fn option_sets() -> [Options; 3] {
+    [Options::default(), Options { augment_budget: 0 }, Options { augment_budget: 4 }]
+}
+
+/// Converts `tri` and checks every claim of the issue; returns the result.
+fn check(name: &str, tri: &TriMesh, opt: &Options) -> Quadrangulation {
+    let q = quadrangulate(tri, opt, None).unwrap_or_else(|e| panic!("{name} ({opt:?}): {e}"));
+    let m = &q.mesh;
+    let ctx = format!("{name} (budget {})", opt.augment_budget);
+    m.check_invariants().unwrap_or_else(|e| panic!("{ctx}: {e}"));
+    let splits = q.border_splits.len();
+    assert_eq!(2 * m.quad_count(), tri.triangle_count() + splits, "{ctx}: quad count");
+    assert_eq!(q.report.quads_out, m.quad_count(), "{ctx}");
+    assert_eq!(q.report.triangles_in, tri.triangle_count(), "{ctx}");
+    // topology
+    assert_eq!(m.euler_characteristic(), tri.euler_characteristic(), "{ctx}: Euler characteristic");
+    let (tl, ql) = (tri.border_loops(), m.border_loops());
+    assert_eq!(ql.len(), tl.len(), "{ctx}: border loops");
+    let (comp, nc) = tri.face_components();
+    assert_eq!(m.face_components().1, nc, "{ctx}: components");
+    assert_eq!(m.genus(), tri.genus(), "{ctx}: genus");
+    let mut size = vec![0usize; nc];
+    for &c in &comp {
+        size[c as usize] += 1;
+    }
+    assert_eq!(splits, size.iter().filter(|&&s| s % 2 == 1).count(), "{ctx}: one split per odd component");
+    // vertices: the input's, same index and position, then border midpoints
+    assert_eq!(m.vertex_count(), tri.vertex_count() + splits, "{ctx}");
+    assert_eq!(q.input_vertex_count, tri.vertex_count());
+    for v in 0..tri.vertex_count() as u32 {
+        assert_eq!(m.position(v), tri.position(v), "{ctx}: vertex {v} moved");
+        assert_eq!(q.vertex_origin(v), Some(VertexOrigin::Input(v)));
+    }
+    let border_in: HashSet<(u32, u32)> = (0..tri.halfedge_count() as u32)
+        .filter(|&h| tri.is_border_halfedge(h))
+        .map(|h| (tri.origin(h), tri.dest(h)))
+        .collect();
+    let mut border_expected = border_in.clone();
+    for (i, s) in q.border_splits.iter().enumerate() {
+        let v = (tri.vertex_count() + i) as u32;
+        assert_eq!(s.vertex, v);
+        assert!(border_in.contains(&(s.a, s.b)), "{ctx}: split edge {:?} is not an input border edge", (s.a, s.b));
+        assert_eq!(m.position(v), (tri.position(s.a) + tri.position(s.b)) * 0.5, "{ctx}: midpoint");
+        assert_eq!(q.vertex_origin(v), Some(VertexOrigin::BorderMidpoint { a: s.a, b: s.b }));
+        border_expected.remove(&(s.a, s.b));
+        border_expected.insert((s.a, v));
+        border_expected.insert((v, s.b));
+    }
+    assert_eq!(q.vertex_origin(m.vertex_count() as u32), None);
+    // orientation: the border is the input's, walked the same way; every quad that is two
+    // input triangles (all but those the crawl rewrote) is made of them in their own
+    // orientation, and none of the reversed triangles
+    let border_out: HashSet<(u32, u32)> =
+        (0..m.halfedge_count() as u32).filter(|&h| m.is_border_halfedge(h)).map(|h| (m.origin(h), m.dest(h))).collect();
+    assert_eq!(border_out, border_expected, "{ctx}: border changed or reversed");
+    let canon = |t: [u32; 3]| {
+        let i = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
+        [t[i], t[(i + 1) % 3], t[(i + 2) % 3]]
+    };
+    let mut tris: HashSet<[u32; 3]> = tri.faces().map(canon).collect();
+    for s in &q.border_splits {
+        // the split triangle (a, b, c) became (a, m, c) and (m, b, c)
+        let h = (0..tri.halfedge_count() as u32).find(|&h| tri.origin(h) == s.a && tri.dest(h) == s.b).unwrap();
+        let c = tri.origin(tri.prev(h));
+        tris.remove(&canon([s.a, s.b, c]));
+        tris.insert(canon([s.a, s.vertex, c]));
+        tris.insert(canon([s.vertex, s.b, c]));
+    }
+    let (mut kept, mut reversed) = (0, 0);
+    for [a, b, c, d] in m.faces() {
+        let splits = [([a, b, c], [c, d, a]), ([b, c, d], [d, a, b])];
+        let rev = |t: [u32; 3]| canon([t[2], t[1], t[0]]);
+        if splits.iter().any(|(x, y)| tris.contains(&canon(*x)) && tris.contains(&canon(*y))) {
+            kept += 1;
+        } else if splits.iter().any(|(x, y)| tris.contains(&rev(*x)) && tris.contains(&rev(*y))) {
+            reversed += 1;
+        }
+    }
+    let r = &q.report;
+    // a quad the crawl made may happen to use the vertices of two reversed input
+    // triangles elsewhere on a small surface with handles; all others must be kept
+    let rewritten = r.crawl_steps + r.crawled_triangles / 2;
+    assert!(reversed <= rewritten, "{ctx}: {reversed} quads reversed");
+    assert!(
+        kept + rewritten >= m.quad_count(),
+        "{ctx}: only {kept} of {} quads are input pairs ({r:?})",
+        m.quad_count()
+    );
+    q
+}
+
+/// Checks a shape with every option set; returns the number of conversions checked.
+fn check_all(name: &str, tri: &TriMesh) -> usize {
+    let mut n = 0;
+    for opt in option_sets() {
+        check(name, tri, &opt);
+        n += 1;
+    }
+    n
+}
+
+#[test]
+fn closed_shapes_of_many_kinds() {
+    let mut rng = Rng::new(7);
+    let shapes: Vec<(&str, TriMesh)> = vec![
+        ("icosahedron", shapes::icosphere(0)),
+        ("icosphere3", shapes::icosphere(3)),
+        ("uv_sphere", shapes::uv_sphere(24, 12)),
+        ("uv_sphere_odd", shapes::uv_sphere(7, 5)),
+        ("torus", shapes::torus(24, 12)),
+        ("torus_coarse", shapes::torus(3, 3)),
+        ("torus_4x3", shapes::torus(4, 3)),
+        ("cube1", shapes::cube(1)),
+        ("cube5", shapes::cube(5)),
+        ("genus3", shapes::genus3(2, None)),
+        ("genus3_random", shapes::genus3(3, Some(&mut rng))),
+        ("bumpy", shapes::bumpy_sphere(3)),
+        ("valence3", shapes::centroid_split(&shapes::icosphere(2))),
+        ("valence3_torus", shapes::centroid_split(&shapes::torus(5, 4))),
+    ];
+    let mut n = 0;
+    for (name, tri) in &shapes {
+        n += check_all(name, tri);
+    }
+    assert_eq!(n, 3 * shapes.len());
+}
+
+#[test]
+fn grid_structured_shapes_come_out_regular() {
+    // split squares: every pair of right-isosceles triangles must be found again
+    let cube = shapes::cube(6);
+    let q = check("cube6", &cube, &Options::default());
+    let irregular = (0..q.mesh.vertex_count() as u32).filter(|&v| q.mesh.valence(v) != 4).count();
+    assert_eq!(irregular, 8, "only the cube corners may be irregular");
+    let g = shapes::genus3(4, Some(&mut Rng::new(3)));
+    let q = check("genus3", &g, &Options::default());
+    assert_eq!(q.report.crawled_triangles, 0);
+    assert!(measure::quality(&q.mesh).h_std < 1e-9, "all quads are unit squares");
+}
+
+#[test]
+fn open_shapes_and_strips() {
+    let mut n = 0;
+    for len in 1..=40u32 {
+        n += check_all(&format!("strip{len}"), &shapes::strip(len, false));
+        n += check_all(&format!("adversarial_strip{len}"), &shapes::strip(len, true));
+    }
+    for (name, tri) in [
+        ("thin_grid", shapes::thin_grid(20, 7, 200.0)),
+        ("slivers", shapes::thin_grid(3, 41, 1e-4)),
+        ("odd_grid", shapes::thin_grid(5, 3, 1.0)),
+    ] {
+        n += check_all(name, &tri);
+    }
+    assert_eq!(n, 3 * (80 + 3));
+}
+
+#[test]
+fn adversarial_strip_crawls_end_to_end() {
+    // greedy pairs (1,2), (3,4), ...: the two end triangles are left, 2k-1 faces apart
+    let tri = shapes::strip(2000, true);
+    let q = check("adversarial_strip2000", &tri, &Options { augment_budget: 0 });
+    assert_eq!(q.report.crawled_triangles, 2);
+    assert!(q.report.max_crawl_distance >= 999, "{:?}", q.report);
+    let q = check("adversarial_strip2000", &tri, &Options { augment_budget: usize::MAX });
+    assert_eq!(q.report.augmenting_paths, 1);
+    assert_eq!(q.report.crawled_triangles, 0);
+}
+
+#[test]
+fn many_components_each_converted() {
+    // several disjoint meshes in one: each odd one gets its own split
+    let parts = [
+        shapes::strip(3, false),
+        shapes::icosphere(1),
+        shapes::strip(5, true),
+        shapes::torus(4, 3),
+        shapes::strip(1, false),
+    ];
+    let mut p: Vec<DVec3> = Vec::new();
+    let mut f: Vec<[u32; 3]> = Vec::new();
+    for (i, m) in parts.iter().enumerate() {
+        let off = p.len() as u32;
+        p.extend(m.positions().iter().map(|&x| x + DVec3::X * (10.0 * i as f64)));
+        f.extend(m.faces().map(|t| t.map(|v| v + off)));
+    }
+    let tri = TriMesh::from_faces(p, &f).unwrap();
+    for opt in option_sets() {
+        let q = check("components", &tri, &opt);
+        assert_eq!(q.border_splits.len(), 3);
+        assert_eq!(q.report.components, 5);
+    }
+}
+
+#[test]
+fn pillow_is_a_clear_error() {
+    let tri = TriMesh::from_faces(vec![DVec3::ZERO, DVec3::X, DVec3::Y], &[[0, 1, 2], [1, 0, 2]]).unwrap();
+    let e = quadrangulate(&tri, &Options::default(), None).unwrap_err();
+    assert!(e.to_string().contains("pillow"), "{e}");
+    // a tetrahedron has 4 triangles: two quads sharing all four edges
+    let p = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+    let tet = TriMesh::from_faces(p, &[[0, 2, 1], [0, 1, 3], [1, 2, 3], [2, 0, 3]]).unwrap();
+    assert_eq!(check_all("tetrahedron", &tet), 3);
+}
+
+#[test]
+fn output_is_deterministic() {
+    let mut rng = Rng::new(11);
+    let tri = shapes::flipped(&shapes::icosphere(3), 300, 0.02, &mut rng);
+    for opt in option_sets() {
+        let a = quadrangulate(&tri, &opt, None).unwrap();
+        let b = quadrangulate(&tri, &opt, None).unwrap();
+        assert_eq!(a.mesh, b.mesh);
+        assert_eq!(a.report, b.report);
+    }
+}
+
+#[test]
+fn progress_is_reported_and_ends_complete() {
+    let tri = shapes::icosphere(3);
+    let mut calls = Vec::new();
+    let mut cb = |p: quadlod::quadrangulate::Progress| calls.push(p);
+    quadrangulate(&tri, &Options::default(), Some(&mut cb)).unwrap();
+    assert!(calls.len() >= 4);
+    let last = calls.last().unwrap();
+    assert_eq!(last.done, last.total);
+    assert!(calls.iter().all(|p| p.done <= p.total));
+}
+
+#[test]
+fn shared_meshes() {
+    let dir = Path::new(SHARED);
+    if !dir.is_dir() {
+        println!("quadrangulate::shared_meshes: {SHARED} is absent, skipped");
+        return;
+    }
+    let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).collect();
+    files.retain(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("obj" | "off" | "ply")));
+    files.sort();
+    let mut checked = 0;
+    for path in &files {
+        let name = path.file_name().unwrap().to_string_lossy().into_owned();
+        let tri = match read::read_tri(path) {
+            Ok(t) => t,
+            Err(e) => {
+                // beetle.obj is non-manifold: it needs the repairs of `validate`
+                println!("quadrangulate::shared_meshes: {name} skipped: {e}");
+                continue;
+            }
+        };
+        for opt in [Options::default(), Options { augment_budget: 0 }] {
+            let q = check(&name, &tri, &opt);
+            if name == "bunny.obj" && opt == Options::default() {
+                let m = measure::quality(&q.mesh);
+                // the paper's conversion: ~35K quads, 88% regular, max valence 12, std 0.34
+                assert!(m.regular_interior_pct >= 88.0, "{m:?}");
+                assert!(m.h_std <= 0.34, "{m:?}");
+                assert!(m.max_valence <= 12, "{m:?}");
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 10, "only {checked} shared meshes checked");
+}
+
+/// A random closed triangulation: a perturbed icosphere with random edge flips.
+fn random_closed(seed: u64, level: u32, flips: usize) -> TriMesh {
+    let mut rng = Rng::new(seed);
+    shapes::flipped(&shapes::icosphere(level), flips, 0.05, &mut rng)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_closed_triangulations(seed in any::<u64>(), level in 0u32..3, flips in 0usize..600) {
+        let tri = random_closed(seed, level, flips);
+        for opt in option_sets() {
+            check("random_closed", &tri, &opt);
+        }
+    }
+
+    #[test]
+    fn random_tori_with_flips(seed in any::<u64>(), n in 3u32..9, m in 3u32..7, flips in 0usize..200) {
+        let mut rng = Rng::new(seed);
+        let tri = shapes::flipped(&shapes::torus(n, m), flips, 0.05, &mut rng);
+        for opt in option_sets() {
+            check("random_torus", &tri, &opt);
+        }
+    }
+
+    #[test]
+    fn random_open_patches(seed in any::<u64>(), level in 1u32..4, flips in 0usize..400, radius in 1usize..30) {
+        let mut rng = Rng::new(seed);
+        let base = shapes::flipped(&shapes::icosphere(level), flips, 0.05, &mut rng);
+        if let Some(tri) = shapes::patch(&base, radius, &mut rng) {
+            for opt in option_sets() {
+                check("random_patch", &tri, &opt);
+            }
+        }
+    }
+
+    #[test]
+    fn random_open_tori(seed in any::<u64>(), n in 3u32..8, m in 3u32..6, flips in 0usize..100, radius in 2usize..12) {
+        // handles plus borders: the case the crawl cannot prove (see crawl.rs)
+        let mut rng = Rng::new(seed);
+        let base = shapes::flipped(&shapes::torus(n, m), flips, 0.05, &mut rng);
+        if let Some(tri) = shapes::patch(&base, radius, &mut rng) {
+            for opt in option_sets() {
+                check("random_open_torus", &tri, &opt);
+            }
+        }
+    }
+}
+
+#[test]
+fn random_cases_run_in_bulk() {
+    // the proptest blocks above cannot count; this loop guarantees a known number of
+    // random cases, including open patches that are manifold
+    let (mut closed, mut open) = (0, 0);
+    for seed in 0..60u64 {
+        let tri = random_closed(seed, (seed % 3) as u32, (seed as usize * 37) % 500);
+        closed += check_all("bulk_closed", &tri);
+        let mut rng = Rng::new(seed);
+        let base = shapes::flipped(&shapes::torus(3 + (seed % 5) as u32, 3 + (seed % 3) as u32), 40, 0.05, &mut rng);
+        if let Some(p) = shapes::patch(&base, 2 + (seed % 9) as usize, &mut rng) {
+            open += check_all("bulk_open_torus", &p);
+        }
+    }
+    assert_eq!(closed, 180);
+    assert!(open >= 60, "only {open} open cases ran");
+}
