@@ -153,6 +153,106 @@ pub(crate) fn build<const N: usize>(corners: &[u32], vertex_count: usize) -> Res
     Ok(Connectivity { twin, vert_he })
 }
 
+/// Checks given twins against a corner array and derives the vertex half-edges: the same
+/// checks and the same result as [`build`], in O(corners) without sorting.
+///
+/// The twins are verified, not trusted: each must be an involution between half-edges with
+/// swapped endpoints (else [`MeshError::TwinMismatch`]); every vertex must have one fan
+/// ([`MeshError::NonManifoldVertex`]) in which no neighbour appears twice (two edges joining
+/// the same pair, [`MeshError::NonManifoldEdge`]). Faces are checked as in [`build`].
+pub(crate) fn verify<const N: usize>(
+    corners: &[u32],
+    twin: Vec<u32>,
+    vertex_count: usize,
+) -> Result<Connectivity, MeshError> {
+    if corners.len() >= INVALID as usize {
+        return Err(MeshError::TooLarge { what: "half-edge", count: corners.len(), max: INVALID as usize - 1 });
+    }
+    if vertex_count >= INVALID as usize {
+        return Err(MeshError::TooLarge { what: "vertex", count: vertex_count, max: INVALID as usize - 1 });
+    }
+    for (f, face) in corners.chunks_exact(N).enumerate() {
+        for (i, &v) in face.iter().enumerate() {
+            if v as usize >= vertex_count {
+                return Err(MeshError::IndexOutOfRange { face: f as u32, index: v, vertex_count });
+            }
+            if face[..i].contains(&v) {
+                return Err(MeshError::RepeatedVertex { face: f as u32, vertex: v });
+            }
+        }
+    }
+    if twin.len() != corners.len() {
+        return Err(MeshError::TwinMismatch { halfedge: twin.len().min(corners.len()) as u32, twin: INVALID });
+    }
+    let dest = |h: u32| corners[next::<N>(h) as usize];
+    for h in 0..corners.len() as u32 {
+        let t = twin[h as usize];
+        if t != INVALID
+            && (t as usize >= corners.len()
+                || twin[t as usize] != h
+                || corners[t as usize] != dest(h)
+                || dest(t) != corners[h as usize])
+        {
+            return Err(MeshError::TwinMismatch { halfedge: h, twin: t });
+        }
+    }
+    // corners per vertex, and where to start its fan: the border half-edge if it has one
+    let mut count = vec![0u32; vertex_count];
+    let mut start = vec![INVALID; vertex_count];
+    for (h, &v) in corners.iter().enumerate() {
+        count[v as usize] += 1;
+        if start[v as usize] == INVALID || twin[h] == INVALID {
+            start[v as usize] = h as u32;
+        }
+    }
+    let mut stamp = vec![0u32; vertex_count];
+    let mut vert_he = vec![INVALID; vertex_count];
+    for v in 0..vertex_count {
+        let s = start[v];
+        if s == INVALID {
+            continue;
+        }
+        let mark = v as u32 + 1;
+        let mut seen_edge = |w: u32, h: u32| -> Result<(), MeshError> {
+            if stamp[w as usize] == mark {
+                let (a, b) = (v as u32, w);
+                return Err(MeshError::NonManifoldEdge {
+                    a: a.min(b),
+                    b: a.max(b),
+                    count: 2,
+                    first_face: h / N as u32,
+                });
+            }
+            stamp[w as usize] = mark;
+            Ok(())
+        };
+        let (mut h, mut seen, mut best) = (s, 0u32, (dest(s), s));
+        loop {
+            seen += 1;
+            if seen > count[v] {
+                break;
+            }
+            seen_edge(dest(h), h)?;
+            best = best.min((dest(h), h));
+            let p = prev::<N>(h);
+            let t = twin[p as usize];
+            if t == INVALID {
+                seen_edge(corners[p as usize], p)?;
+                break;
+            }
+            if t == s {
+                break;
+            }
+            h = t;
+        }
+        if seen != count[v] {
+            return Err(MeshError::NonManifoldVertex { vertex: v as u32, corners: count[v] as usize });
+        }
+        vert_he[v] = if twin[s as usize] == INVALID { s } else { best.1 };
+    }
+    Ok(Connectivity { twin, vert_he })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -198,5 +298,45 @@ mod tests {
     fn rejects_three_faces_on_an_edge() {
         let c = [0, 1, 2, 1, 0, 3, 0, 1, 4];
         assert!(matches!(build::<3>(&c, 5), Err(MeshError::NonManifoldEdge { a: 0, b: 1, count: 3, .. })));
+    }
+
+    #[test]
+    fn verify_agrees_with_build_and_rejects_bad_twins() {
+        // a 3x3 grid of quads, and an octahedron of triangles
+        let mut c = Vec::new();
+        for j in 0..3u32 {
+            for i in 0..3u32 {
+                let a = j * 4 + i;
+                c.extend_from_slice(&[a, a + 1, a + 5, a + 4]);
+            }
+        }
+        let k = build::<4>(&c, 16).unwrap();
+        assert_eq!(verify::<4>(&c, k.twin.clone(), 16).unwrap(), k);
+        let t = [0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4, 1, 0, 5, 2, 1, 5, 3, 2, 5, 0, 3, 5];
+        let kt = build::<3>(&t, 6).unwrap();
+        assert_eq!(verify::<3>(&t, kt.twin.clone(), 6).unwrap(), kt);
+        // a twin that does not point back, one with wrong endpoints, a lost twin
+        let mut bad = k.twin.clone();
+        bad.swap(1, 2);
+        assert!(matches!(verify::<4>(&c, bad, 16), Err(MeshError::TwinMismatch { .. })));
+        let mut bad = kt.twin.clone();
+        let (h, o) = (0usize, kt.twin[0] as usize);
+        bad[h] = INVALID;
+        bad[o] = INVALID;
+        // vertex 0 and 1 now have two border half-edges leaving them
+        assert!(verify::<3>(&t, bad, 6).is_err());
+        assert!(matches!(verify::<3>(&t, vec![INVALID; 3], 6), Err(MeshError::TwinMismatch { .. })));
+    }
+
+    #[test]
+    fn verify_rejects_two_edges_joining_the_same_pair() {
+        // (0,1,2), (0,2,3), (2,0,4): three faces on 0-2, which build rejects; with two of them
+        // twinned (0→2 of face 1 and 2→0 of face 2), 2→0 of face 0 is a second edge 0-2
+        let c = [0, 1, 2, 0, 2, 3, 2, 0, 4];
+        assert!(build::<3>(&c, 5).is_err());
+        let mut twin = vec![INVALID; 9];
+        twin[3] = 6;
+        twin[6] = 3;
+        assert!(verify::<3>(&c, twin, 5).is_err());
     }
 }

@@ -69,6 +69,42 @@ impl<const N: usize> NGonMesh<N> {
         Ok(NGonMesh { positions, corners, twin: k.twin, vert_he: k.vert_he })
     }
 
+    /// Like [`NGonMesh::from_corners`], with the twin of every half-edge given (`INVALID` on
+    /// the border), for code that already knows the adjacency. The twins are verified, not
+    /// trusted, in O(corners) without sorting; the result equals what
+    /// [`NGonMesh::from_corners`] would build.
+    ///
+    /// # Errors
+    /// As [`NGonMesh::from_corners`]; also [`MeshError::TwinMismatch`] for a wrong twin.
+    pub(crate) fn from_corners_and_twins(
+        positions: Vec<DVec3>,
+        corners: Vec<u32>,
+        twin: Vec<u32>,
+    ) -> Result<Self, MeshError> {
+        if corners.len() % N != 0 {
+            return Err(MeshError::WrongArity {
+                face: (corners.len() / N) as u32,
+                arity: corners.len() % N,
+                expected: N,
+            });
+        }
+        if corners.is_empty() || positions.is_empty() {
+            return Err(MeshError::Empty { vertices: positions.len(), faces: corners.len() / N });
+        }
+        for (v, p) in positions.iter().enumerate() {
+            for c in p.to_array() {
+                if !c.is_finite() {
+                    return Err(MeshError::NonFiniteCoordinate { vertex: v as u32, value: c });
+                }
+            }
+        }
+        let k = halfedge::verify::<N>(&corners, twin, positions.len())?;
+        if let Some(v) = k.vert_he.iter().position(|&h| h == INVALID) {
+            return Err(MeshError::IsolatedVertex { vertex: v as u32 });
+        }
+        Ok(NGonMesh { positions, corners, twin: k.twin, vert_he: k.vert_he })
+    }
+
     /// Number of faces.
     #[must_use]
     pub fn face_count(&self) -> usize {

@@ -280,7 +280,37 @@ impl Mixed {
         self.write(t, &v, &outer);
     }
 
+    /// The quads in slot order as a flat corner array with their twins (half-edge ids
+    /// renumbered to the compacted faces), and the positions. `None` if a triangle is left.
+    pub fn into_quad_parts(self) -> Option<(Vec<DVec3>, Vec<u32>, Vec<u32>)> {
+        let mut new_id = vec![INVALID; self.face_count()];
+        let mut n = 0u32;
+        for (f, &k) in self.arity.iter().enumerate() {
+            match k {
+                4 => {
+                    new_id[f] = n;
+                    n += 1;
+                }
+                3 => return None,
+                _ => {}
+            }
+        }
+        let mut corners = Vec::with_capacity(4 * n as usize);
+        let mut twin = Vec::with_capacity(4 * n as usize);
+        for (f, &k) in self.arity.iter().enumerate() {
+            if k != 4 {
+                continue;
+            }
+            corners.extend_from_slice(&self.verts[f]);
+            for &t in &self.twin[4 * f..4 * f + 4] {
+                twin.push(if t == INVALID { INVALID } else { 4 * new_id[(t / 4) as usize] + t % 4 });
+            }
+        }
+        Some((self.pos, corners, twin))
+    }
+
     /// All quads, in slot order. Returns `None` if a triangle is left.
+    #[cfg(test)]
     pub fn quads(&self) -> Option<Vec<[u32; 4]>> {
         let mut out = Vec::with_capacity(self.verts.len());
         for (f, &k) in self.arity.iter().enumerate() {

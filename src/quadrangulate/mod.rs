@@ -259,12 +259,12 @@ fn run(
     let mut redo = false;
     let (mx, _) = loop {
         report(Stage::Pairing, 0, 1);
-        let (mut m, greedy_pairs) = pairing::greedy(&tris);
+        let (mut m, greedy_pairs, nb) = pairing::greedy(&tris);
         report(Stage::Pairing, 1, 1);
         let unlimited = redo;
         let budget = options.augment_budget;
         let aug = pairing::augment(
-            &tris,
+            &nb,
             &mut m,
             |_| if unlimited { usize::MAX } else { budget },
             |d, t| report(Stage::Augmenting, d, t),
@@ -297,10 +297,14 @@ fn run(
         }
     };
     report(Stage::Output, 0, 1);
-    let quads =
-        mx.quads().ok_or(QuadrangulateError::Internal(MeshError::WrongArity { face: 0, arity: 3, expected: 4 }))?;
-    rep.quads_out = quads.len();
-    let out = QuadMesh::from_faces(mx.pos, &quads).map_err(QuadrangulateError::Internal)?;
+    let (pos, corners, twin) = mx.into_quad_parts().ok_or(QuadrangulateError::Internal(MeshError::WrongArity {
+        face: 0,
+        arity: 3,
+        expected: 4,
+    }))?;
+    rep.quads_out = corners.len() / 4;
+    // the adjacency is known: verify it in O(n) instead of rebuilding it by sorting
+    let out = QuadMesh::from_corners_and_twins(pos, corners, twin).map_err(QuadrangulateError::Internal)?;
     report(Stage::Output, 1, 1);
     Ok(Quadrangulation { mesh: out, report: rep, border_splits: splits, input_vertex_count: mesh.vertex_count() })
 }

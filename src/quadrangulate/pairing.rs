@@ -48,17 +48,20 @@ pub(crate) fn edge_score(tris: &Tris, h: u32) -> Option<f64> {
     Some(squareness(&q.map(|v| tris.pos[v as usize])))
 }
 
-/// Greedy matching by squareness (pass 1). Returns the matching and the number of pairs.
-pub(crate) fn greedy(tris: &Tris) -> (Matching, usize) {
+/// Greedy matching by squareness (pass 1). Returns the matching, the number of pairs, and
+/// each triangle's possible partners (see [`partners`]).
+pub(crate) fn greedy(tris: &Tris) -> (Matching, usize, Vec<[u32; 3]>) {
     let n = tris.count();
-    // (bucket, half-edge) for every interior edge once (h < twin)
+    let nb = partners(tris);
+    // (bucket, half-edge) for every pairable edge once (h < twin)
     let mut keyed: Vec<(u16, u32)> = Vec::with_capacity(tris.corner.len() / 2);
-    for h in 0..tris.corner.len() as u32 {
-        let t = tris.twin[h as usize];
-        if t == INVALID || t < h {
-            continue;
-        }
-        if let Some(s) = edge_score(tris, h) {
+    for (t, ts) in nb.iter().enumerate() {
+        for (j, &u) in ts.iter().enumerate() {
+            let h = 3 * t as u32 + j as u32;
+            if u == INVALID || tris.twin[h as usize] < h {
+                continue;
+            }
+            let s = edge_score(tris, h).unwrap_or(WORST);
             let b = ((s / WORST) * (SCORE_BUCKETS - 1) as f64).round() as usize;
             keyed.push((b.min(SCORE_BUCKETS - 1) as u16, h));
         }
@@ -85,7 +88,7 @@ pub(crate) fn greedy(tris: &Tris) -> (Matching, usize) {
             pairs += 1;
         }
     }
-    (Matching { mate }, pairs)
+    (Matching { mate }, pairs, nb)
 }
 
 /// Outcome of the augmenting pass.
@@ -97,19 +100,30 @@ pub(crate) struct AugmentStats {
     pub pairs_changed: usize,
 }
 
-/// Edmonds' blossom search, with all per-search state stamped so that a search costs
-/// only what it touches.
+/// The triangles each triangle can pair with (across its three edges; `INVALID` across a
+/// border edge or a pillow's edge). Computed once: the searches read it many times.
+pub(crate) fn partners(tris: &Tris) -> Vec<[u32; 3]> {
+    (0..tris.count() as u32)
+        .map(|t| {
+            let h = 3 * t;
+            [h, h + 1, h + 2].map(|x| if tris.can_pair(x) { tris.twin[x as usize] / 3 } else { INVALID })
+        })
+        .collect()
+}
+
+/// Edmonds' blossom search. All per-search state is stamped, so a search costs only what it
+/// touches, and blossom bases live in a union-find, so contracting a blossom costs the
+/// length of its cycle rather than a scan of the whole search tree.
 pub(crate) struct Augmenter {
     seen: Vec<u32>,
     stamp: u32,
-    base: Vec<u32>,
+    /// Union-find parent of each touched triangle; a root is its blossom's base.
+    uf: Vec<u32>,
     parent: Vec<u32>,
     outer: Vec<bool>,
     mark: Vec<u32>,
     mark_stamp: u32,
-    blossom: Vec<u32>,
-    blossom_stamp: u32,
-    touched: Vec<u32>,
+    touched: usize,
     queue: Vec<u32>,
 }
 
@@ -118,25 +132,22 @@ impl Augmenter {
         Augmenter {
             seen: vec![0; n],
             stamp: 0,
-            base: vec![0; n],
+            uf: vec![0; n],
             parent: vec![INVALID; n],
             outer: vec![false; n],
             mark: vec![0; n],
             mark_stamp: 0,
-            blossom: vec![0; n],
-            blossom_stamp: 0,
-            touched: Vec::new(),
+            touched: 0,
             queue: Vec::new(),
         }
     }
 
-    fn bump(s: &mut u32, arr: &mut [u32]) -> u32 {
+    fn bump(s: &mut u32, arr: &mut [u32]) {
         if *s == u32::MAX {
             arr.fill(0);
             *s = 0;
         }
         *s += 1;
-        *s
     }
 
     #[inline]
@@ -144,23 +155,30 @@ impl Augmenter {
         let i = x as usize;
         if self.seen[i] != self.stamp {
             self.seen[i] = self.stamp;
-            self.base[i] = x;
+            self.uf[i] = x;
             self.parent[i] = INVALID;
             self.outer[i] = false;
-            self.touched.push(x);
+            self.touched += 1;
         }
     }
 
-    /// Partners `t` can be paired with (the triangles across its pairable edges).
+    /// The base of the blossom containing touched triangle `x` (with path halving).
     #[inline]
-    fn partners(tris: &Tris, t: u32) -> impl Iterator<Item = u32> + '_ {
-        (3 * t..3 * t + 3).filter(|&h| tris.can_pair(h)).map(|h| tris.twin[h as usize] / 3)
+    fn base(&mut self, mut x: u32) -> u32 {
+        while self.uf[x as usize] != x {
+            let p = self.uf[x as usize];
+            let g = self.uf[p as usize];
+            self.uf[x as usize] = g;
+            x = g;
+        }
+        x
     }
 
     fn lca(&mut self, m: &Matching, mut a: u32, mut b: u32) -> u32 {
-        let s = Self::bump(&mut self.mark_stamp, &mut self.mark);
+        Self::bump(&mut self.mark_stamp, &mut self.mark);
+        let s = self.mark_stamp;
         loop {
-            a = self.base[a as usize];
+            a = self.base(a);
             self.mark[a as usize] = s;
             let ma = m.mate[a as usize];
             if ma == INVALID {
@@ -169,7 +187,7 @@ impl Augmenter {
             a = self.parent[ma as usize];
         }
         loop {
-            b = self.base[b as usize];
+            b = self.base(b);
             if self.mark[b as usize] == s {
                 return b;
             }
@@ -177,12 +195,19 @@ impl Augmenter {
         }
     }
 
-    fn mark_path(&mut self, m: &Matching, mut v: u32, b: u32, mut child: u32) {
-        let s = self.blossom_stamp;
-        while self.base[v as usize] != b {
+    /// Walks from `v` up to blossom base `b`, re-pointing parents across the new blossom
+    /// (toward `child`), merging every base met into `b` and making the inner triangles on
+    /// the way outer (queued). Triangles of blossoms contracted earlier are outer already.
+    fn contract_path(&mut self, m: &Matching, mut v: u32, b: u32, mut child: u32) {
+        while self.base(v) != b {
             let mv = m.mate[v as usize];
-            self.blossom[self.base[v as usize] as usize] = s;
-            self.blossom[self.base[mv as usize] as usize] = s;
+            let (bv, bm) = (self.base(v), self.base(mv));
+            self.uf[bv as usize] = b;
+            self.uf[bm as usize] = b;
+            if !self.outer[mv as usize] {
+                self.outer[mv as usize] = true;
+                self.queue.push(mv);
+            }
             self.parent[v as usize] = child;
             child = mv;
             v = self.parent[mv as usize];
@@ -191,10 +216,10 @@ impl Augmenter {
 
     /// Searches an augmenting path from free triangle `root`, visiting at most `budget`
     /// triangles, and applies it. Returns the number of pairs on the path (0: none found).
-    pub fn augment_from(&mut self, tris: &Tris, m: &mut Matching, root: u32, budget: usize) -> usize {
+    pub fn augment_from(&mut self, nb: &[[u32; 3]], m: &mut Matching, root: u32, budget: usize) -> usize {
         debug_assert_eq!(m.mate[root as usize], INVALID);
         Self::bump(&mut self.stamp, &mut self.seen);
-        self.touched.clear();
+        self.touched = 0;
         self.queue.clear();
         self.ensure(root);
         self.outer[root as usize] = true;
@@ -203,9 +228,12 @@ impl Augmenter {
         while head < self.queue.len() {
             let v = self.queue[head];
             head += 1;
-            for to in Self::partners(tris, v) {
+            for to in nb[v as usize] {
+                if to == INVALID {
+                    continue;
+                }
                 self.ensure(to);
-                if self.base[v as usize] == self.base[to as usize] || m.mate[v as usize] == to {
+                if m.mate[v as usize] == to || self.base(v) == self.base(to) {
                     continue;
                 }
                 let mt = m.mate[to as usize];
@@ -213,20 +241,8 @@ impl Augmenter {
                     || (mt != INVALID && self.seen[mt as usize] == self.stamp && self.parent[mt as usize] != INVALID);
                 if to_outer {
                     let cur = self.lca(m, v, to);
-                    Self::bump(&mut self.blossom_stamp, &mut self.blossom);
-                    self.mark_path(m, v, cur, to);
-                    self.mark_path(m, to, cur, v);
-                    let bs = self.blossom_stamp;
-                    for k in 0..self.touched.len() {
-                        let i = self.touched[k];
-                        if self.blossom[self.base[i as usize] as usize] == bs {
-                            self.base[i as usize] = cur;
-                            if !self.outer[i as usize] {
-                                self.outer[i as usize] = true;
-                                self.queue.push(i);
-                            }
-                        }
-                    }
+                    self.contract_path(m, v, cur, to);
+                    self.contract_path(m, to, cur, v);
                 } else if self.parent[to as usize] == INVALID {
                     self.parent[to as usize] = v;
                     if mt == INVALID {
@@ -237,7 +253,7 @@ impl Augmenter {
                     self.queue.push(mt);
                 }
             }
-            if self.touched.len() > budget {
+            if self.touched > budget {
                 return 0;
             }
         }
@@ -262,17 +278,17 @@ impl Augmenter {
 
 /// Pass 2: augmenting paths from every free triangle for which `eligible(t)` holds.
 pub(crate) fn augment(
-    tris: &Tris,
+    nb: &[[u32; 3]],
     m: &mut Matching,
     budget: impl Fn(u32) -> usize,
     mut tick: impl FnMut(usize, usize),
 ) -> AugmentStats {
     let mut st = AugmentStats::default();
-    if tris.count() == 0 {
+    let free: Vec<u32> = (0..nb.len() as u32).filter(|&t| m.mate[t as usize] == INVALID).collect();
+    if free.is_empty() {
         return st;
     }
-    let free: Vec<u32> = (0..tris.count() as u32).filter(|&t| m.mate[t as usize] == INVALID).collect();
-    let mut aug = Augmenter::new(tris.count());
+    let mut aug = Augmenter::new(nb.len());
     for (i, &t) in free.iter().enumerate() {
         if i % 4096 == 0 {
             tick(i, free.len());
@@ -281,7 +297,7 @@ pub(crate) fn augment(
         if m.mate[t as usize] != INVALID || b == 0 {
             continue;
         }
-        let k = aug.augment_from(tris, m, t, b);
+        let k = aug.augment_from(nb, m, t, b);
         if k > 0 {
             st.paths += 1;
             st.pairs_changed += k;
@@ -344,9 +360,9 @@ mod tests {
     fn augmenting_completes_a_strip() {
         for n in [2u32, 4, 6, 10, 20, 50] {
             let tris = strip_tris(n);
-            let (mut m, _) = greedy(&tris);
+            let (mut m, _, nb) = greedy(&tris);
             check_matching(&tris, &m);
-            augment(&tris, &mut m, |_| usize::MAX, |_, _| {});
+            augment(&nb, &mut m, |_| usize::MAX, |_, _| {});
             check_matching(&tris, &m);
             assert!(m.mate.iter().all(|&x| x != INVALID), "strip {n} not perfectly matched");
         }
@@ -361,7 +377,7 @@ mod tests {
             m.mate[a as usize] = b;
             m.mate[b as usize] = a;
         }
-        let st = augment(&tris, &mut m, |_| usize::MAX, |_, _| {});
+        let st = augment(&partners(&tris), &mut m, |_| usize::MAX, |_, _| {});
         assert_eq!(st.paths, 1);
         assert_eq!(st.pairs_changed, 3);
         check_matching(&tris, &m);
@@ -377,9 +393,10 @@ mod tests {
             m.mate[a as usize] = b;
             m.mate[b as usize] = a;
         }
-        let st = augment(&tris, &mut m, |_| 8, |_, _| {});
+        let nb = partners(&tris);
+        let st = augment(&nb, &mut m, |_| 8, |_, _| {});
         assert_eq!(st.paths, 0, "the only path is 40 triangles long");
-        let st = augment(&tris, &mut m, |_| usize::MAX, |_, _| {});
+        let st = augment(&nb, &mut m, |_| usize::MAX, |_, _| {});
         assert_eq!(st.paths, 1);
     }
 }

@@ -39,25 +39,23 @@ pub(crate) const WORST: f64 = 1.0 + FOLD_WEIGHT + ASPECT_WEIGHT;
 #[must_use]
 pub(crate) fn squareness(p: &[DVec3; 4]) -> f64 {
     let e = [p[1] - p[0], p[2] - p[1], p[3] - p[2], p[0] - p[3]];
-    let len = e.map(DVec3::length);
-    let (mut lmin, mut lmax) = (f64::INFINITY, 0.0f64);
-    for &l in &len {
-        lmin = lmin.min(l);
-        lmax = lmax.max(l);
-    }
-    if !(lmin > 0.0 && lmax.is_finite()) {
-        return WORST;
-    }
-    let u = [e[0] / len[0], e[1] / len[1], e[2] / len[2], e[3] / len[3]];
-    let angle = 0.25 * (0..4).map(|k| u[k].dot(u[(k + 1) % 4]).abs()).sum::<f64>();
+    let d = e.map(|x| x.length_squared());
+    let dmin = d[0].min(d[1]).min(d[2].min(d[3]));
+    let dmax = d[0].max(d[1]).max(d[2].max(d[3]));
     let n1 = e[0].cross(e[1]);
     let n2 = e[2].cross(e[3]);
-    let (l1, l2) = (n1.length(), n2.length());
-    if !(l1 > 0.0 && l2 > 0.0) {
+    let (m1, m2) = (n1.length_squared(), n2.length_squared());
+    if !(dmin > 0.0 && dmax.is_finite() && m1 > 0.0 && m2 > 0.0) {
         return WORST;
     }
-    let fold = 0.5 * (1.0 - (n1 / l1).dot(n2 / l2));
-    let s = angle + FOLD_WEIGHT * fold + ASPECT_WEIGHT * (1.0 - lmin / lmax);
+    // |cos| of each corner: |e_k · e_{k+1}| / (|e_k| |e_{k+1}|)
+    let il = d.map(|x| 1.0 / x.sqrt());
+    let mut angle = 0.0;
+    for k in 0..4 {
+        angle += e[k].dot(e[(k + 1) % 4]).abs() * il[k] * il[(k + 1) % 4];
+    }
+    let fold = 0.5 * (1.0 - n1.dot(n2) / (m1 * m2).sqrt());
+    let s = 0.25 * angle + FOLD_WEIGHT * fold + ASPECT_WEIGHT * (1.0 - (dmin / dmax).sqrt());
     if s.is_finite() {
         s.clamp(0.0, WORST)
     } else {
