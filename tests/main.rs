@@ -3,6 +3,7 @@
 mod common;
 mod io;
 mod metrics;
+mod quadrangulate;
 mod render;
 mod simplify;
 mod validate;
