@@ -63,14 +63,14 @@ pub struct Options {
     /// Iterations of local smoothing after each step (Sec. 5 uses 20). Default 20.
     pub local_iterations: usize,
     /// A vertex that moves more than this fraction of `mu` during local smoothing schedules
-    /// its neighbours. Default 0.02.
+    /// its neighbours. Default 0.015.
     pub spread_threshold_rel_mu: f64,
-    /// Iteration cap of the global smoothing passes. Default 100.
+    /// Iteration cap of the global smoothing passes. Default 15.
     pub global_iterations: usize,
     /// Global smoothing stops once no vertex moves more than this fraction of `mu`.
     /// Default 0.002.
     pub global_tolerance_rel_mu: f64,
-    /// Relaxation step of the mass-spring smoothing, in (0, 1]. Default 0.6.
+    /// Relaxation step of the mass-spring smoothing, in (0, 1]. Default 1 (a full step).
     pub relaxation: f64,
     /// Smooth globally once the target is met (step 3). Default `true`.
     pub final_smoothing: bool,
@@ -88,7 +88,7 @@ impl Default for Options {
             collapses_per_smoothing: 1,
             local_iterations: 20,
             spread_threshold_rel_mu: 0.015,
-            global_iterations: 30,
+            global_iterations: 15,
             global_tolerance_rel_mu: 0.002,
             relaxation: 1.0,
             final_smoothing: true,

@@ -6,7 +6,8 @@
 //! a fixed order, so the result is deterministic): `x += r * mean over springs of
 //! (|d| - rest) * d / |d|`, with `d` the vector to the other end and `r` the relaxation
 //! step. One spring per incident edge and one per diagonal of each incident quad, equally
-//! weighted, as in objective (1).
+//! weighted, as in objective (1), except that a border vertex's two border edges count
+//! twice (see [`Simplifier::relaxed`]).
 
 use super::driver::Simplifier;
 use super::work::{next, prev};
@@ -77,8 +78,14 @@ impl Simplifier {
             let t = twin[prev(h) as usize];
             if t == INVALID {
                 // border: the last edge, arriving from the previous corner
-                f += spring(x, pos[hv[prev(h) as usize] as usize], rest_e);
-                n += 1;
+                // The two border edges count twice: projected onto the border, they are what
+                // spaces border vertices along it (interior springs mostly pull across it), and
+                // without the extra weight short border edges linger (bunny: homeometry min
+                // 0.65 instead of 0.73, all from border edges).
+                let p = pos[hv[prev(h) as usize] as usize];
+                let u0 = pos[hv[next(first) as usize] as usize];
+                f += spring(x, p, rest_e) * 2.0 + spring(x, u0, rest_e);
+                n += 3;
                 break;
             }
             if t == first {
