@@ -616,6 +616,9 @@ impl Simplifier {
         let h = (4 * f..4 * f + 4).find(|&g| self.m.origin(g) == keep).ok_or(Reject::Dead)?;
         let plan = check_collapse_diagonal(&self.m, h)?;
         let (con, start) = self.merged_constraint(plan.keep, plan.gone, plan.dangling)?;
+        if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) {
+            return Err(Reject::WouldFlip);
+        }
         let rec = collapse_diagonal(&mut self.m, &plan, start);
         self.report.diagonal_collapses += 1;
         self.finish_collapse(rec, con, sink);
@@ -723,7 +726,14 @@ impl Simplifier {
                     continue;
                 }
             };
-            match begin_collapse_edge(&mut self.m, g, &rot) {
+            let no_flip = |m: &WorkMesh, p: &super::ops::diagonal_collapse::DiagonalPlan| {
+                if m.would_flip(&[p.keep, p.gone], start, p.face) {
+                    Err(Reject::WouldFlip)
+                } else {
+                    Ok(())
+                }
+            };
+            match begin_collapse_edge(&mut self.m, g, &rot, no_flip) {
                 Ok((rw, plan)) => {
                     sink.record(&Record::Rewrite(rw));
                     let rec = collapse_diagonal(&mut self.m, &plan, start);
@@ -747,7 +757,12 @@ impl Simplifier {
                 break;
             }
             let p = self.relaxed_tangent(w);
+            let saved = self.cons[w as usize];
             let q = self.constrain(w, p);
+            if self.m.would_flip(&[w], q, INVALID) {
+                self.cons[w as usize] = saved;
+                break;
+            }
             self.m.pos[w as usize] = q;
         }
         rec.keep_to = self.m.pos[w as usize];

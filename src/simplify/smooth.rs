@@ -144,7 +144,13 @@ impl Simplifier {
         }
         let old = self.m.pos[v as usize];
         let p = self.relaxed_tangent(v);
+        let saved = self.cons[v as usize];
         let q = self.constrain(v, p);
+        if self.m.would_flip(&[v], q, crate::mesh::INVALID) {
+            // a move that turns a quad over is not taken (it would fold the surface)
+            self.cons[v as usize] = saved;
+            return 0.0;
+        }
         self.m.pos[v as usize] = q;
         old.distance(q)
     }

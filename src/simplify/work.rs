@@ -35,6 +35,13 @@ pub(crate) const fn face_of(h: u32) -> u32 {
     h >> 2
 }
 
+/// A quad's normal direction (not normalised): the cross product of its diagonals, which is
+/// robust for non-planar quads and twice the area vector of a planar one.
+#[inline]
+pub(crate) fn quad_normal(p: [DVec3; 4]) -> DVec3 {
+    (p[2] - p[0]).cross(p[3] - p[1])
+}
+
 /// Working quad mesh with stable slots (see the module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct WorkMesh {
@@ -172,6 +179,29 @@ impl WorkMesh {
             last = h;
         }
         self.is_border_vertex(a) && last != INVALID && self.origin(prev(last)) == b
+    }
+
+    /// True if putting the vertices `movers` at `to` turns some quad around them (other than
+    /// `skip`) over: its normal reverses or vanishes. Checked before collapses and smoothing
+    /// moves so that no step folds the surface (the tests measure flipped faces against the
+    /// reference).
+    pub fn would_flip(&self, movers: &[u32], to: DVec3, skip: u32) -> bool {
+        for &v in movers {
+            for h in self.outgoing(v) {
+                let f = face_of(h);
+                if f == skip {
+                    continue;
+                }
+                let q = self.quad(f);
+                let old = quad_normal(q.map(|x| self.pos[x as usize]));
+                let new = quad_normal(q.map(|x| if movers.contains(&x) { to } else { self.pos[x as usize] }));
+                // reversed, or collapsed to (almost) nothing relative to the old area
+                if old.dot(new) <= 1e-6 * old.length_squared() {
+                    return true;
+                }
+            }
+        }
+        false
     }
 
     /// Links two half-edges as twins (either may be `INVALID`, which makes the other a border

@@ -33,19 +33,21 @@ pub(crate) fn check_collapse_edge(m: &WorkMesh, h: u32) -> Result<VertexRotatePl
 }
 
 /// Rotates around `origin(h)` and checks the diagonal collapse that completes the edge
-/// collapse. On success the rotation is applied and its record returned with the diagonal
-/// plan (which the caller executes); on refusal the mesh is exactly as before.
+/// collapse, then `accept` (the caller's own checks on the rotated mesh). On success the
+/// rotation is applied and its record returned with the diagonal plan (which the caller
+/// executes); on refusal the mesh is exactly as before.
 pub(crate) fn begin_collapse_edge(
     m: &mut WorkMesh,
     h: u32,
     rot: &VertexRotatePlan,
+    accept: impl FnOnce(&WorkMesh, &DiagonalPlan) -> Result<(), Reject>,
 ) -> Result<(Rewrite, DiagonalPlan), Reject> {
     debug_assert!(rot.fan.contains(&h));
     let faces: Vec<u32> = rot.fan.iter().map(|&g| face_of(g)).collect();
     let snap = m.snapshot(&faces);
     let rec = rotate_vertex(m, rot);
     // The rotated quad in h's slot is (a, q, b, q') with a at h's corner.
-    match check_collapse_diagonal(m, h) {
+    match check_collapse_diagonal(m, h).and_then(|plan| accept(m, &plan).map(|()| plan)) {
         Ok(plan) => Ok((rec, plan)),
         Err(r) => {
             snap.restore(m);
@@ -66,7 +68,7 @@ mod tests {
         // edge 14 -> 15 (interior vertices at (2,2) and (3,2))
         let h = (0..100).find(|&g| m.origin(g) == 14 && m.dest(g) == 15).unwrap();
         let rot = check_collapse_edge(&m, h).unwrap();
-        let (_, plan) = begin_collapse_edge(&mut m, h, &rot).unwrap();
+        let (_, plan) = begin_collapse_edge(&mut m, h, &rot, |_, _| Ok(())).unwrap();
         assert_eq!((plan.keep, plan.gone), (14, 15));
         let to = m.pos[14];
         collapse_diagonal(&mut m, &plan, to);
@@ -90,7 +92,7 @@ mod tests {
             assert_ne!(m, m0);
             snap.restore(&mut m);
             assert_eq!(m, m0);
-            if begin_collapse_edge(&mut m, h, &rot).is_err() {
+            if begin_collapse_edge(&mut m, h, &rot, |_, _| Ok(())).is_err() {
                 assert_eq!(m, m0);
                 refused += 1;
             } else {

@@ -43,6 +43,8 @@ pub(crate) enum Reject {
     NotApplicable,
     /// A feature or constraint forbids it.
     Constraint,
+    /// A quad around the merged vertex would turn over.
+    WouldFlip,
 }
 
 #[cfg(test)]
