@@ -18,6 +18,7 @@
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
 
+pub mod features;
 pub mod io;
 pub mod mesh;
 pub mod metrics;

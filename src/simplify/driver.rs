@@ -14,8 +14,8 @@ use super::queue::{
 use super::reference::{Curves, ReferenceSurface};
 use super::smooth::Constraint;
 use super::work::{face_of, step, WorkMesh};
-use super::{Options, Phase, Progress, Report, SimplifyError, Target};
-use crate::mesh::{QuadMesh, TriMesh, INVALID};
+use super::{Options, Phase, Progress, Report, Target};
+use crate::mesh::{QuadMesh, INVALID};
 use crate::oplog::{OpSink, Record, Spin};
 use glam::DVec3;
 
@@ -45,120 +45,38 @@ pub struct Simplifier {
     pub(crate) cons: Vec<Constraint>,
     pub(crate) opts: Options,
     pub(crate) mu: f64,
-    area: f64,
-    quads_in: usize,
-    ids: Ids,
-    cq: MinQueue,
-    cq_key: Vec<f32>,
-    cq_in: Vec<bool>,
-    rq: MaxQueue,
-    rq_key: Vec<f32>,
-    rq_in: Vec<bool>,
+    pub(crate) area: f64,
+    pub(crate) quads_in: usize,
+    pub(crate) ids: Ids,
+    pub(crate) cq: MinQueue,
+    pub(crate) cq_key: Vec<f32>,
+    pub(crate) cq_in: Vec<bool>,
+    pub(crate) rq: MaxQueue,
+    pub(crate) rq_key: Vec<f32>,
+    pub(crate) rq_in: Vec<bool>,
     /// Rotations refused by their check; retried only after a topology change near them.
-    rq_refused: Vec<bool>,
-    mark: Vec<u8>,
-    dirty: Vec<u32>,
+    pub(crate) rq_refused: Vec<bool>,
+    pub(crate) mark: Vec<u8>,
+    pub(crate) dirty: Vec<u32>,
     pub(crate) sched: Vec<u32>,
     pub(crate) seen: Vec<u32>,
     pub(crate) stamp: u32,
     pub(crate) move_epoch: u32,
-    touched: Vec<u32>,
-    fan_buf: Vec<u32>,
+    pub(crate) touched: Vec<u32>,
+    pub(crate) fan_buf: Vec<u32>,
     pub(crate) report: Report,
-    started: bool,
-    since_area: usize,
-    debug_checks: bool,
-}
-
-/// The reference surface of a quad mesh: each quad split into four triangles around its
-/// centroid. Unlike a split on one diagonal this never creates an edge shared by more than
-/// two triangles (two quads may share a diagonal, e.g. around a doublet) and it follows
-/// a non-planar quad without favouring either diagonal.
-fn centroid_split(m: &QuadMesh) -> Result<TriMesh, crate::mesh::MeshError> {
-    let mut p = m.positions().to_vec();
-    let mut t = Vec::with_capacity(m.quad_count() * 4);
-    for q in m.faces() {
-        let c = p.len() as u32;
-        p.push(q.iter().map(|&v| m.position(v)).sum::<DVec3>() * 0.25);
-        for i in 0..4 {
-            t.push([q[i], q[(i + 1) % 4], c]);
-        }
-    }
-    TriMesh::from_faces(p, &t)
+    pub(crate) started: bool,
+    pub(crate) since_area: usize,
+    pub(crate) debug_checks: bool,
+    /// `lambda` (density, Sec. 4.1) at each working vertex; all 1 without a density map.
+    pub(crate) lam: Vec<f64>,
+    /// `lambda` at each reference vertex, when a density map is given.
+    pub(crate) ref_lambda: Option<Vec<f64>>,
+    /// Vertices moved in the current smoothing pass, with their start positions.
+    pub(crate) moved_from: Vec<(u32, DVec3)>,
 }
 
 impl Simplifier {
-    /// Prepares the simplification of `m0`, whose vertices stay on `reference` (`None`:
-    /// `m0` itself, each quad split into four triangles at its centroid).
-    ///
-    /// O(n log n) (spatial index).
-    ///
-    /// # Errors
-    /// A bad option or reference mesh.
-    pub fn new(m0: &QuadMesh, reference: Option<&TriMesh>, opts: Options) -> Result<Simplifier, SimplifyError> {
-        if !(opts.relaxation > 0.0 && opts.relaxation <= 1.0) {
-            return Err(SimplifyError::BadOption { name: "relaxation", value: opts.relaxation, range: "(0, 1]" });
-        }
-        let tri = match reference {
-            Some(t) => t.clone(),
-            None => centroid_split(m0)?,
-        };
-        let reference = ReferenceSurface::new(tri)?;
-        let polylines = reference.border_polylines();
-        let closed = vec![true; polylines.len()];
-        let curves = Curves::new(&polylines, &closed, opts.border_corner_deg);
-        let m = WorkMesh::from_quad_mesh(m0);
-        let scale = m0.bbox_diagonal().max(f64::MIN_POSITIVE);
-        let cons = (0..m.vertex_slots() as u32)
-            .map(|v| {
-                let p = m.pos[v as usize];
-                if m.is_border_vertex(v) {
-                    if curves.corner_near(p, 1e-9 * scale).is_some() {
-                        return Constraint::Pinned;
-                    }
-                    if let Some((_, s)) = curves.nearest(p) {
-                        return Constraint::Curve(s);
-                    }
-                }
-                Constraint::Free(reference.nearest(p).1)
-            })
-            .collect();
-        let ids = Ids::new(m.face_slots());
-        let nv = m.vertex_slots();
-        let area = reference.area;
-        let mu = (area / m0.quad_count() as f64).sqrt();
-        Ok(Simplifier {
-            cq_key: vec![f32::INFINITY; ids.collapse_count()],
-            cq_in: vec![false; ids.collapse_count()],
-            rq_key: vec![0.0; ids.rotate_count(nv)],
-            rq_in: vec![false; ids.rotate_count(nv)],
-            rq_refused: vec![false; ids.rotate_count(nv)],
-            mark: vec![0; nv],
-            sched: vec![0; nv],
-            seen: vec![0; nv],
-            stamp: 0,
-            move_epoch: 1,
-            dirty: Vec::new(),
-            touched: Vec::new(),
-            fan_buf: Vec::new(),
-            cq: MinQueue::default(),
-            rq: MaxQueue::default(),
-            report: Report { quads_in: m0.quad_count(), ..Report::default() },
-            quads_in: m0.quad_count(),
-            started: false,
-            since_area: 0,
-            debug_checks: false,
-            m,
-            reference,
-            curves,
-            cons,
-            opts,
-            mu,
-            area,
-            ids,
-        })
-    }
-
     /// Live quads now.
     #[must_use]
     pub fn quad_count(&self) -> usize {
@@ -193,7 +111,9 @@ impl Simplifier {
     #[track_caller]
     fn checkpoint(&self, allow_doublets: bool, what: &str) {
         if self.debug_checks {
-            if let Err(e) = self.m.check(allow_doublets) {
+            // doublets at pinned corners are kept on purpose (their removal would move the corner)
+            let ok = |v: u32| allow_doublets || self.cons[v as usize] == Constraint::Pinned;
+            if let Err(e) = self.m.check_with(ok) {
                 panic!("after {what}: {e}");
             }
         }
@@ -381,7 +301,10 @@ impl Simplifier {
 
     fn collapse_key(&self, e: CollapseElem) -> Option<f64> {
         match e {
-            CollapseElem::Diagonal(f, k) => self.m.face_alive(f).then(|| diagonal_length(&self.m, f, k)),
+            CollapseElem::Diagonal(f, k) => self.m.face_alive(f).then(|| {
+                let q = self.m.quad(f);
+                diagonal_length(&self.m, f, k) / self.lambda_mid(q[k as usize], q[k as usize + 2])
+            }),
             CollapseElem::Edge(h) => {
                 if !self.m.face_alive(face_of(h)) {
                     None
@@ -391,7 +314,7 @@ impl Simplifier {
                     let (a, b) = (self.m.origin(h), self.m.dest(h));
                     Some(self.border_reach(a).min(self.border_reach(b)))
                 } else {
-                    Some(edge_length(&self.m, h))
+                    Some(edge_length(&self.m, h) / self.lambda_mid(self.m.origin(h), self.m.dest(h)))
                 }
             }
         }
@@ -401,11 +324,18 @@ impl Simplifier {
     /// `cq_key`); it is pushed again when its priority improves by more than [`SLACK`], or,
     /// if it has no current entry (it was tried and refused), when `force` says its
     /// neighbourhood changed. Entries whose key is not the current one are stale and skipped.
-    /// Mean length of the two border edges at border vertex `x`.
+    /// Mean length of the two border edges at border vertex `x` (relative to `lambda`).
     fn border_reach(&self, x: u32) -> f64 {
         let (p, n) = self.m.border_neighbors(x);
         let at = |v: u32| self.m.pos[v as usize];
-        0.5 * (at(p).distance(at(x)) + at(x).distance(at(n)))
+        0.5 * (at(p).distance(at(x)) + at(x).distance(at(n))) / self.lam[x as usize]
+    }
+
+    /// `lambda` at the middle of the element from `a` to `b` (Sec. 4.1: selection divides
+    /// lengths by it), approximated by the mean of its ends.
+    #[inline]
+    fn lambda_mid(&self, a: u32, b: u32) -> f64 {
+        0.5 * (self.lam[a as usize] + self.lam[b as usize])
     }
 
     fn push_collapse(&mut self, e: CollapseElem, force: bool) {
@@ -517,6 +447,14 @@ impl Simplifier {
                 self.rq.push(cur, id);
                 self.rq_key[id as usize] = cur;
                 self.rq_in[id as usize] = true;
+                continue;
+            }
+            let tears = match e {
+                RotateElem::Edge(h, _) => self.is_feature_edge(self.m.origin(h), self.m.dest(h)),
+                RotateElem::Vertex(v) => self.has_feature_edge(v, INVALID),
+            };
+            if tears {
+                self.rq_refused[id as usize] = true;
                 continue;
             }
             let rec = match e {
@@ -665,6 +603,9 @@ impl Simplifier {
             if len(self, Spin::Cw) < len(self, Spin::Ccw) {
                 spins.swap(0, 1);
             }
+            if self.is_feature_edge(self.m.origin(g), self.m.dest(g)) {
+                continue;
+            }
             for spin in spins {
                 let Ok(plan) = check_rotate_edge(&self.m, g, spin) else { continue };
                 let faces = [face_of(g), face_of(self.m.twin(g))];
@@ -712,6 +653,10 @@ impl Simplifier {
         let mut why = Reject::NotApplicable;
         for g in order {
             let (keep, gone) = (self.m.origin(g), self.m.dest(g));
+            if self.has_feature_edge(keep, gone) {
+                why = Reject::Constraint;
+                continue;
+            }
             let rot = match check_collapse_edge(&self.m, g) {
                 Ok(r) => r,
                 Err(r) => {
@@ -766,6 +711,7 @@ impl Simplifier {
             self.m.pos[w as usize] = q;
         }
         rec.keep_to = self.m.pos[w as usize];
+        self.update_lambda(w);
         sink.record(&Record::Collapse(rec));
         self.checkpoint(true, "a collapse");
         self.touch_star(w);
@@ -826,7 +772,7 @@ mod tests {
         let mut s = Simplifier::new(m0, None, Options::default()).unwrap();
         let mut log = OpLog::default();
         s.run(target, &mut log, None);
-        s.m.check(false).unwrap();
+        s.m.check_with(|v| s.cons[v as usize] == super::super::smooth::Constraint::Pinned).unwrap();
         (s, log)
     }
 

@@ -24,13 +24,16 @@
 //! ```
 
 mod driver;
+mod features;
 pub(crate) mod ops;
 mod queue;
 pub(crate) mod reference;
+mod setup;
 mod smooth;
 pub(crate) mod work;
 
 pub use driver::Simplifier;
+pub use setup::{DensitySpec, Guides};
 
 use crate::mesh::{MeshError, QuadMesh};
 use crate::oplog::NullSink;
@@ -74,9 +77,19 @@ pub struct Options {
     pub relaxation: f64,
     /// Smooth globally once the target is met (step 3). Default `true`.
     pub final_smoothing: bool,
-    /// Border points where the border turns by more than this many degrees stay fixed.
-    /// Default 50.
-    pub border_corner_deg: f64,
+    /// Points where a border or feature line turns by more than this many degrees are
+    /// corners: they stay fixed. Default 50.
+    pub corner_angle_deg: f64,
+    /// Sharp creases: edges of the reference whose two triangles' normals differ by more
+    /// than this many degrees become feature lines (paper Sec. 4.2). `None`: no creases.
+    /// Default `Some(60.0)`: real creases of CAD parts are far sharper, scan noise mostly not.
+    pub crease_angle_deg: Option<f64>,
+    /// Crease networks (connected chains) shorter in total than this many mean edge lengths
+    /// of the reference are dropped as noise. Default 20.
+    pub min_crease_length_rel: f64,
+    /// Feature lines attract free vertices within this many (local) edge lengths; the pull
+    /// is 1 on the line and falls linearly to 0 there (the paper's `k`). Default 0.75.
+    pub feature_radius: f64,
 }
 
 impl Default for Options {
@@ -92,7 +105,10 @@ impl Default for Options {
             global_tolerance_rel_mu: 0.002,
             relaxation: 1.0,
             final_smoothing: true,
-            border_corner_deg: 50.0,
+            corner_angle_deg: 50.0,
+            crease_angle_deg: Some(60.0),
+            min_crease_length_rel: 20.0,
+            feature_radius: 0.75,
         }
     }
 }
@@ -160,6 +176,9 @@ pub enum SimplifyError {
     /// The reference mesh is not a valid triangle mesh.
     #[error("reference mesh: {0}")]
     Mesh(#[from] MeshError),
+    /// The density map is unusable.
+    #[error("density map: {0}")]
+    Density(#[from] crate::features::DensityError),
     /// An option is out of range.
     #[error("option {name} = {value} is out of range ({range})")]
     BadOption {

@@ -9,6 +9,7 @@
 //! normals noted in DESIGN.md). Only if the walk does not settle within [`MAX_WALK`] steps is
 //! the exact nearest point found through the BVH, started from the walk's best triangle.
 
+use crate::features::{FeatureLine, FeatureSource};
 use crate::mesh::{TriMesh, INVALID};
 use crate::surface::{closest_point_on_triangle, TriangleBvh};
 use glam::DVec3;
@@ -30,17 +31,26 @@ pub(crate) struct Curves {
     pub curve_of: Vec<u32>,
     /// Pinned points (polyline ends and sharp corners).
     pub corners: Vec<DVec3>,
+    /// Whether each polyline attracts nearby free vertices (feature lines do; borders are
+    /// held by topology instead: only border vertices live on them).
+    pub attracts: Vec<bool>,
+    /// `lambda` at both ends of each segment (1 without a density map).
+    pub seg_lambda: Vec<[f64; 2]>,
     bvh: Option<TriangleBvh>,
+    /// Index over the attracting segments only, and their segment ids.
+    attract_bvh: Option<(TriangleBvh, Vec<u32>)>,
 }
 
 impl Curves {
-    /// Builds curves from polylines of points; `closed[i]` joins the last point of polyline
-    /// `i` to its first. Points where the polyline turns by more than `corner_deg` degrees,
-    /// and the ends of open polylines, become corners.
-    pub fn new(polylines: &[Vec<DVec3>], closed: &[bool], corner_deg: f64) -> Curves {
+    /// Builds curves from feature lines. Points where a line turns by more than `corner_deg`
+    /// degrees, the ends of open lines, and points where lines meet become corners.
+    pub fn new(lines: &[FeatureLine], corner_deg: f64) -> Curves {
         let mut c = Curves::default();
         let cos_max = corner_deg.to_radians().cos();
-        for (i, pl) in polylines.iter().enumerate() {
+        let closed: Vec<bool> = lines.iter().map(|l| l.closed).collect();
+        for (i, line) in lines.iter().enumerate() {
+            c.attracts.push(line.source != FeatureSource::Border);
+            let pl = &line.points;
             let n = pl.len();
             if n < 2 {
                 continue;
@@ -68,12 +78,51 @@ impl Curves {
             }
             c.corners.extend(corner_points(pl, closed[i], cos_max));
         }
+        // where two lines share a point (a crease meeting a border or another crease)
+        let mut shared: std::collections::BTreeMap<[u64; 3], usize> = std::collections::BTreeMap::new();
+        for line in lines.iter().filter(|l| l.points.len() >= 2) {
+            let mut pts: Vec<[u64; 3]> = line.points.iter().map(|p| p.to_array().map(f64::to_bits)).collect();
+            pts.sort_unstable();
+            pts.dedup();
+            for k in pts {
+                *shared.entry(k).or_default() += 1;
+            }
+        }
+        c.corners.extend(shared.iter().filter(|(_, &n)| n > 1).map(|(k, _)| DVec3::from_array(k.map(f64::from_bits))));
+        c.corners.sort_by(|a, b| a.to_array().partial_cmp(&b.to_array()).unwrap_or(std::cmp::Ordering::Equal));
+        c.corners.dedup();
+        c.seg_lambda = vec![[1.0; 2]; c.seg.len()];
         if !c.seg.is_empty() {
             let pos: Vec<DVec3> = c.seg.iter().flat_map(|s| [s[0], s[1]]).collect();
             let tris: Vec<[u32; 3]> = (0..c.seg.len() as u32).map(|s| [2 * s, 2 * s + 1, 2 * s + 1]).collect();
             c.bvh = TriangleBvh::new(&pos, &tris).ok();
+            let ids: Vec<u32> =
+                (0..c.seg.len() as u32).filter(|&s| c.attracts[c.curve_of[s as usize] as usize]).collect();
+            let at: Vec<[u32; 3]> = ids.iter().map(|&s| [2 * s, 2 * s + 1, 2 * s + 1]).collect();
+            if !at.is_empty() {
+                c.attract_bvh = TriangleBvh::new(&pos, &at).ok().map(|b| (b, ids));
+            }
         }
         c
+    }
+
+    /// True if some curve attracts free vertices.
+    pub fn has_attractors(&self) -> bool {
+        self.attract_bvh.is_some()
+    }
+
+    /// The nearest point within `radius` on an attracting curve, and its segment.
+    pub fn nearest_attractor(&self, p: DVec3, radius: f64) -> Option<(DVec3, u32)> {
+        let (bvh, ids) = self.attract_bvh.as_ref()?;
+        let h = bvh.closest_within(p, radius)?;
+        Some((h.point, ids[h.triangle as usize]))
+    }
+
+    /// `lambda` at `p` on segment `s` (linear along the segment).
+    pub fn lambda_at(&self, p: DVec3, s: u32) -> f64 {
+        let (_, t) = self.on_segment(p, s);
+        let [a, b] = self.seg_lambda[s as usize];
+        a + (b - a) * t
     }
 
     /// Closest point on segment `s` and its parameter in `[0, 1]`.
@@ -324,9 +373,14 @@ impl ReferenceSurface {
         (h.point, h.triangle)
     }
 
-    /// Border loops of `M0` as polylines (closed).
-    pub fn border_polylines(&self) -> Vec<Vec<DVec3>> {
-        self.mesh.border_loops().into_iter().map(|l| l.into_iter().map(|v| self.mesh.position(v)).collect()).collect()
+    /// Barycentric weights of `p`'s projection onto the plane of triangle `t` (not clamped).
+    pub fn bary(&self, p: DVec3, t: u32) -> [f64; 3] {
+        let f = &self.frames[t as usize];
+        let d = p - f.a;
+        let (r0, r1) = (d.dot(f.e0), d.dot(f.e1));
+        let u = f.inv[0] * r0 + f.inv[1] * r1;
+        let v = f.inv[1] * r0 + f.inv[2] * r1;
+        [1.0 - u - v, u, v]
     }
 }
 
@@ -391,7 +445,8 @@ mod tests {
                 DVec3::new(t.cos(), t.sin(), 0.0)
             })
             .collect();
-        let c = Curves::new(&[pl], &[true], 60.0);
+        let line = FeatureLine { points: pl, closed: true, source: FeatureSource::Border };
+        let c = Curves::new(&[line], 60.0);
         assert!(c.corners.is_empty());
         let p = DVec3::new(-1.2, 0.05, 0.1);
         let (q, s) = c.project(p, 0);

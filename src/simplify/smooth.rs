@@ -50,10 +50,32 @@ fn spring(from: DVec3, to: DVec3, rest: f64) -> DVec3 {
 }
 
 impl Simplifier {
-    /// Rest length of an edge between `a` and `b` (`mu`; the density map of Sec. 4.1 scales it).
-    #[inline]
-    pub(crate) fn rest_length(&self, _a: DVec3, _b: DVec3) -> f64 {
-        self.mu
+    /// [`Self::relaxed`] with a density map (Sec. 4.1): the rest length of the spring from
+    /// `v` to `u` is `mu * (lambda_v + lambda_u) / 2` (times sqrt 2 for diagonals).
+    fn relaxed_with_density(&self, v: u32) -> DVec3 {
+        let m = &self.m;
+        let x = m.pos[v as usize];
+        let lv = self.lam[v as usize];
+        let rest = |u: u32| self.mu * 0.5 * (lv + self.lam[u as usize]);
+        let mut f = DVec3::ZERO;
+        let mut n = 0u32;
+        let mut last = INVALID;
+        for h in m.outgoing(v) {
+            let (u, w) = (m.dest(h), m.origin(super::work::step(h, 2)));
+            f += spring(x, m.pos[u as usize], rest(u))
+                + spring(x, m.pos[w as usize], std::f64::consts::SQRT_2 * rest(w));
+            n += 2;
+            last = h;
+        }
+        if m.is_border_vertex(v) && last != INVALID {
+            let (p, u0) = (m.origin(prev(last)), m.dest(m.vhe[v as usize]));
+            f += spring(x, m.pos[p as usize], rest(p)) * 2.0 + spring(x, m.pos[u0 as usize], rest(u0));
+            n += 3;
+        }
+        if n == 0 {
+            return x;
+        }
+        x + f * (self.opts.relaxation / n as f64)
     }
 
     /// Where the springs pull `v` to, before projection.
@@ -61,7 +83,10 @@ impl Simplifier {
         let m = &self.m;
         let (hv, twin, pos) = (&m.hv, &m.twin, &m.pos);
         let x = pos[v as usize];
-        let rest_e = self.rest_length(x, x);
+        if self.ref_lambda.is_some() {
+            return self.relaxed_with_density(v);
+        }
+        let rest_e = self.mu;
         let rest_d = std::f64::consts::SQRT_2 * rest_e;
         let mut f = DVec3::ZERO;
         let mut n = 0u32;
@@ -145,13 +170,20 @@ impl Simplifier {
         let old = self.m.pos[v as usize];
         let p = self.relaxed_tangent(v);
         let saved = self.cons[v as usize];
-        let q = self.constrain(v, p);
+        let mut q = self.constrain(v, p);
+        if matches!(saved, Constraint::Free(_)) && self.curves.has_attractors() {
+            q = self.attract(v, q);
+        }
         if self.m.would_flip(&[v], q, crate::mesh::INVALID) {
             // a move that turns a quad over is not taken (it would fold the surface)
             self.cons[v as usize] = saved;
             return 0.0;
         }
         self.m.pos[v as usize] = q;
+        self.update_lambda(v);
+        if matches!(self.cons[v as usize], Constraint::Curve(_)) && self.curves.has_attractors() {
+            self.heal_across(v);
+        }
         old.distance(q)
     }
 
@@ -162,7 +194,6 @@ impl Simplifier {
         let thr = self.opts.spread_threshold_rel_mu * self.mu;
         self.stamp = self.stamp.wrapping_add(1);
         let mut active: Vec<u32> = Vec::with_capacity(seeds.len() * 2);
-        let mut started: Vec<(u32, DVec3)> = Vec::with_capacity(seeds.len() * 4);
         for &v in seeds {
             if self.m.vertex_alive(v) && self.sched[v as usize] != self.stamp {
                 self.sched[v as usize] = self.stamp;
@@ -178,10 +209,7 @@ impl Simplifier {
             self.stamp = self.stamp.wrapping_add(1);
             next.clear();
             for &v in &active {
-                if self.seen[v as usize] != self.move_epoch {
-                    self.seen[v as usize] = self.move_epoch;
-                    started.push((v, self.m.pos[v as usize]));
-                }
+                self.note_moved(v, self.m.pos[v as usize]);
                 let moved = self.smooth_vertex(v);
                 self.report.smoothing_updates += 1;
                 if moved > thr {
@@ -201,10 +229,23 @@ impl Simplifier {
             }
             std::mem::swap(&mut active, &mut next);
         }
+        self.flush_moves(sink);
+    }
+
+    /// Remembers where `v` was before the first move of the current smoothing pass.
+    pub(crate) fn note_moved(&mut self, v: u32, from: DVec3) {
+        if self.seen[v as usize] != self.move_epoch {
+            self.seen[v as usize] = self.move_epoch;
+            self.moved_from.push((v, from));
+        }
+    }
+
+    /// Ends a smoothing pass: one move record per vertex that moved, and marks them dirty.
+    pub(crate) fn flush_moves(&mut self, sink: &mut dyn OpSink) {
         self.move_epoch = self.move_epoch.wrapping_add(1);
-        for (v, from) in started {
+        for (v, from) in std::mem::take(&mut self.moved_from) {
             let to = self.m.pos[v as usize];
-            if to != from {
+            if to != from && self.m.vertex_alive(v) {
                 sink.record(&Record::Move(Move { vertex: v, from, to }));
                 self.report.moves += 1;
                 self.mark_moved(v, from.distance(to));
@@ -217,13 +258,13 @@ impl Simplifier {
     /// keep oscillating must not hold up the whole mesh), at most `global_iterations` passes.
     /// Reports one move per vertex that moved.
     pub(crate) fn smooth_global(&mut self, sink: &mut dyn OpSink, mut progress: Option<&mut dyn FnMut(u64, u64)>) {
-        let start: Vec<DVec3> = self.m.pos.clone();
         let tol = self.opts.global_tolerance_rel_mu * self.mu;
         let total = self.opts.global_iterations as u64;
         for it in 0..self.opts.global_iterations {
             let (mut sum_sq, mut n) = (0.0f64, 0usize);
             for v in 0..self.m.vertex_slots() as u32 {
                 if self.m.vertex_alive(v) {
+                    self.note_moved(v, self.m.pos[v as usize]);
                     let d = self.smooth_vertex(v);
                     sum_sq += d * d;
                     n += 1;
@@ -238,13 +279,6 @@ impl Simplifier {
                 break;
             }
         }
-        for v in 0..self.m.vertex_slots() as u32 {
-            let (from, to) = (start[v as usize], self.m.pos[v as usize]);
-            if self.m.vertex_alive(v) && from != to {
-                sink.record(&Record::Move(Move { vertex: v, from, to }));
-                self.report.moves += 1;
-                self.mark_moved(v, from.distance(to));
-            }
-        }
+        self.flush_moves(sink);
     }
 }

@@ -295,7 +295,13 @@ impl WorkMesh {
     /// join the same vertex pair, `vhe` is an outgoing (border, where there is one) half-edge,
     /// each vertex's corners form one fan, no live vertex is unused, no singlet, and doublets
     /// (interior valence 2) only if `allow_doublets`.
+    #[cfg(test)]
     pub fn check(&self, allow_doublets: bool) -> Result<(), MeshError> {
+        self.check_with(|_| allow_doublets)
+    }
+
+    /// [`Self::check`] with doublets allowed exactly at the vertices `allow_doublet` accepts.
+    pub fn check_with(&self, allow_doublet: impl Fn(u32) -> bool) -> Result<(), MeshError> {
         let mut corners_of = vec![0usize; self.vhe.len()];
         let mut live_f = 0;
         for f in 0..self.face_slots() as u32 {
@@ -356,7 +362,7 @@ impl WorkMesh {
             if n < 2 {
                 return Err(MeshError::Singlet { vertex: v });
             }
-            if n == 2 && !self.is_border_vertex(v) && !allow_doublets && !self.is_pillow_vertex(v) {
+            if n == 2 && !self.is_border_vertex(v) && !allow_doublet(v) && !self.is_pillow_vertex(v) {
                 return Err(MeshError::Doublet { vertex: v });
             }
             nb.sort_unstable();

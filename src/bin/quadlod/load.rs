@@ -29,6 +29,11 @@ pub struct LoadedQuads {
     pub quads: quadlod::QuadMesh,
     /// The original triangles when the input was a triangle mesh (the exact reference).
     pub reference: Option<quadlod::TriMesh>,
+    /// The input as read (before repairs): its vertex ids and properties are what user
+    /// feature lines and sizing maps refer to.
+    pub input: quadlod::PolyMesh,
+    /// For each input vertex its vertex in `quads` (`quadlod::mesh::INVALID` if dropped).
+    pub vertex_map: Vec<u32>,
 }
 
 /// Loads `path` as a quad mesh: a quad input as it is, a triangle (or mixed) input through
@@ -37,9 +42,16 @@ pub struct LoadedQuads {
 /// # Errors
 /// As [`load_mesh`], or a failed conversion.
 pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::Ctx) -> anyhow::Result<LoadedQuads> {
-    let checked = load_mesh(path, repairs, ctx.quiet)?;
+    let input = io::read_mesh(path)?;
+    let checked = validate(&input, repairs).with_context(|| format!("{}: invalid mesh", path.display()))?;
+    if !ctx.quiet {
+        for line in checked.report.lines() {
+            eprintln!("{}: {line}", path.display());
+        }
+    }
+    let vertex_map = checked.vertex_map.clone();
     match checked.mesh {
-        quadlod::ValidMesh::Quad(q) => Ok(LoadedQuads { quads: q, reference: None }),
+        quadlod::ValidMesh::Quad(q) => Ok(LoadedQuads { quads: q, reference: None, input, vertex_map }),
         quadlod::ValidMesh::Tri(t) => {
             let bar = ctx.bar(t.triangle_count() as u64, "tri to quad");
             let mut cb = |p: quadlod::quadrangulate::Progress| {
@@ -57,7 +69,7 @@ pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::C
                     crate::output::thousands(q.mesh.quad_count())
                 );
             }
-            Ok(LoadedQuads { quads: q.mesh, reference: Some(t) })
+            Ok(LoadedQuads { quads: q.mesh, reference: Some(t), input, vertex_map })
         }
     }
 }

@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
 mod convert;
+mod guides;
 mod load;
 mod output;
 mod progress;

@@ -43,9 +43,12 @@ pub struct Args {
     /// Local smoothing iterations after each collapse (paper: 20).
     #[arg(long, default_value_t = Options::default().local_iterations, value_name = "N")]
     pub local_iterations: usize,
-    /// Border points where the border turns by more than this many degrees stay fixed.
-    #[arg(long, default_value_t = Options::default().border_corner_deg, value_name = "DEG")]
+    /// Points where a border or feature line turns by more than this many degrees are
+    /// corners that stay fixed.
+    #[arg(long, default_value_t = Options::default().corner_angle_deg, value_name = "DEG")]
     pub border_corner_angle: f64,
+    #[command(flatten)]
+    pub guides: crate::guides::GuideArgs,
     /// Apply no input repairs (any defect is an error).
     #[arg(long)]
     pub no_repair: bool,
@@ -70,16 +73,17 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         (None, Some(r)) => Target::Ratio(r),
         _ => Target::Coarsest,
     };
-    let opts = Options {
+    let mut opts = Options {
         keep_doublets: args.keep_doublets,
         rotations: !args.no_rotations,
         final_smoothing: !args.no_final_smoothing,
         local_iterations: args.local_iterations,
-        border_corner_deg: args.border_corner_angle,
+        corner_angle_deg: args.border_corner_angle,
         ..Options::default()
     };
+    let guides = args.guides.resolve(&args.input, &loaded, &mut opts)?;
     let t0 = Instant::now();
-    let mut s = Simplifier::new(m0, loaded.reference.as_ref(), opts)
+    let mut s = Simplifier::with_guides(m0, loaded.reference.as_ref(), opts, &guides)
         .with_context(|| format!("{}: cannot simplify", args.input.display()))?;
     let bar = ctx.bar(1, "smoothing");
     let mut phase = None;

@@ -1,0 +1,200 @@
+//! Density maps (paper Sec. 4.1): the prescribed ratio `lambda` of local to mean edge length
+//! at each vertex of the reference mesh.
+
+use crate::mesh::TriMesh;
+use glam::DVec3;
+
+/// Per-vertex `lambda` of a triangle mesh (see the [module docs](super)).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Density {
+    /// `lambda` at each vertex.
+    pub lambda: Vec<f64>,
+}
+
+/// A bad density map.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum DensityError {
+    /// A value is not a positive finite number.
+    #[error("density value {value} at vertex {vertex} is not a positive finite number")]
+    BadValue {
+        /// The vertex.
+        vertex: usize,
+        /// The value.
+        value: f64,
+    },
+    /// The map has the wrong length.
+    #[error("density map has {found} values, the mesh has {expected} vertices")]
+    WrongLength {
+        /// Values given.
+        found: usize,
+        /// Vertices of the mesh.
+        expected: usize,
+    },
+}
+
+/// Ratio between the largest and the smallest `lambda` after [`curvature_density`]'s clamp.
+const MAX_RATIO: f64 = 16.0;
+
+impl Density {
+    /// A map from given values (one per mesh vertex).
+    ///
+    /// # Errors
+    /// A value that is not positive and finite, or a length that is not the mesh's.
+    pub fn new(lambda: Vec<f64>, mesh: &TriMesh) -> Result<Density, DensityError> {
+        if lambda.len() != mesh.vertex_count() {
+            return Err(DensityError::WrongLength { found: lambda.len(), expected: mesh.vertex_count() });
+        }
+        if let Some((vertex, &value)) = lambda.iter().enumerate().find(|(_, x)| !(x.is_finite() && **x > 0.0)) {
+            return Err(DensityError::BadValue { vertex, value });
+        }
+        Ok(Density { lambda })
+    }
+
+    /// Rescales so that the area-weighted mean of `1 / lambda^2` over the mesh is 1 (each
+    /// vertex weighted by a third of its triangles' area).
+    #[must_use]
+    pub fn normalized(mut self, mesh: &TriMesh) -> Density {
+        let area = vertex_areas(mesh);
+        let total: f64 = area.iter().sum();
+        let s: f64 = area.iter().zip(&self.lambda).map(|(a, l)| a / (l * l)).sum::<f64>();
+        if total > 0.0 && s > 0.0 {
+            let k = (s / total).sqrt();
+            for l in &mut self.lambda {
+                *l *= k;
+            }
+        }
+        self
+    }
+
+    /// Smooths `log lambda` by `iterations` passes of neighbour averaging, so that it varies
+    /// slowly over the surface (a quad mesh cannot change density abruptly).
+    #[must_use]
+    pub fn smoothed(mut self, mesh: &TriMesh, iterations: usize) -> Density {
+        let mut log: Vec<f64> = self.lambda.iter().map(|l| l.ln()).collect();
+        for _ in 0..iterations {
+            let prev = log.clone();
+            for v in 0..mesh.vertex_count() as u32 {
+                let (mut s, mut n) = (prev[v as usize], 1.0);
+                for u in mesh.neighbors(v) {
+                    s += prev[u as usize];
+                    n += 1.0;
+                }
+                log[v as usize] = s / n;
+            }
+        }
+        self.lambda = log.into_iter().map(f64::exp).collect();
+        self
+    }
+
+    /// The area-weighted mean of `1 / lambda^2` (1 after [`Self::normalized`]).
+    #[must_use]
+    pub fn mean_inverse_square(&self, mesh: &TriMesh) -> f64 {
+        let area = vertex_areas(mesh);
+        let total: f64 = area.iter().sum();
+        area.iter().zip(&self.lambda).map(|(a, l)| a / (l * l)).sum::<f64>() / total.max(f64::MIN_POSITIVE)
+    }
+}
+
+/// A third of the area of each vertex's triangles.
+fn vertex_areas(mesh: &TriMesh) -> Vec<f64> {
+    let mut a = vec![0.0; mesh.vertex_count()];
+    for f in 0..mesh.face_count() as u32 {
+        let [p, q, r] = mesh.face_positions(f);
+        let t = 0.5 * (q - p).cross(r - p).length() / 3.0;
+        for v in mesh.face(f) {
+            a[v as usize] += t;
+        }
+    }
+    a
+}
+
+/// Adaptive density from curvature (`--adaptive STRENGTH`): `lambda` falls where the surface
+/// bends, as `(k_ref / (k + k_ref))^strength` with `k` a per-vertex curvature estimate (the
+/// mean over its edges of the change of vertex normal per unit length) and `k_ref` its
+/// median; then smoothed, clamped to a ratio of 16 between extremes, and normalized.
+/// `strength` 0 is uniform; 0.5 roughly evens out the approximation error.
+#[must_use]
+pub fn curvature_density(mesh: &TriMesh, strength: f64) -> Density {
+    let n = mesh.vertex_count();
+    let mut normal = vec![DVec3::ZERO; n];
+    for f in 0..mesh.face_count() as u32 {
+        let [p, q, r] = mesh.face_positions(f);
+        let c = (q - p).cross(r - p);
+        for v in mesh.face(f) {
+            normal[v as usize] += c;
+        }
+    }
+    for x in &mut normal {
+        *x = x.normalize_or_zero();
+    }
+    let kappa: Vec<f64> = (0..n as u32)
+        .map(|v| {
+            let (mut s, mut k) = (0.0, 0);
+            for u in mesh.neighbors(v) {
+                let d = mesh.position(v).distance(mesh.position(u));
+                if d > 0.0 {
+                    s += normal[v as usize].distance(normal[u as usize]) / d;
+                    k += 1;
+                }
+            }
+            if k == 0 {
+                0.0
+            } else {
+                s / k as f64
+            }
+        })
+        .collect();
+    let mut sorted = kappa.clone();
+    sorted.sort_by(f64::total_cmp);
+    let k_ref = sorted.get(n / 2).copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
+    let raw: Vec<f64> = kappa.iter().map(|&k| (k_ref / (k + k_ref)).powf(strength.max(0.0))).collect();
+    let d = Density { lambda: raw }.smoothed(mesh, 8);
+    let max = d.lambda.iter().copied().fold(0.0, f64::max);
+    let lambda = d.lambda.iter().map(|&l| l.max(max / MAX_RATIO)).collect();
+    Density { lambda }.normalized(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid(n: u32) -> TriMesh {
+        let mut p = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                p.push(DVec3::new(i as f64, j as f64, 0.0));
+            }
+        }
+        let mut f = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                let a = j * (n + 1) + i;
+                f.push([a, a + 1, a + n + 2]);
+                f.push([a, a + n + 2, a + n + 1]);
+            }
+        }
+        TriMesh::from_faces(p, &f).unwrap()
+    }
+
+    #[test]
+    fn normalization_makes_the_mean_inverse_square_one() {
+        let m = grid(10);
+        let lambda: Vec<f64> = m.positions().iter().map(|p| if p.x < 5.0 { 0.5 } else { 1.0 }).collect();
+        let d = Density::new(lambda, &m).unwrap().normalized(&m);
+        assert!((d.mean_inverse_square(&m) - 1.0).abs() < 1e-12);
+        // the ratio between the halves is kept
+        assert!((d.lambda[0] / d.lambda[10] - 0.5).abs() < 1e-12);
+        assert!(matches!(Density::new(vec![1.0; 3], &m), Err(DensityError::WrongLength { .. })));
+        let mut bad = vec![1.0; m.vertex_count()];
+        bad[7] = -1.0;
+        assert_eq!(Density::new(bad, &m), Err(DensityError::BadValue { vertex: 7, value: -1.0 }));
+    }
+
+    #[test]
+    fn flat_mesh_is_uniform_under_curvature_density() {
+        let m = grid(8);
+        let d = curvature_density(&m, 1.0);
+        assert!(d.lambda.iter().all(|&l| (l - 1.0).abs() < 1e-9), "{:?}", &d.lambda[..5]);
+    }
+}

@@ -1,0 +1,137 @@
+//! Feature lines and density in the smoothing (paper Sec. 4).
+//!
+//! A free vertex within `R = feature_radius * mu * lambda` of a feature line is pulled toward
+//! the nearest point on it with weight `1 - d / R` (1 on the line, 0 at `R`), and snaps onto
+//! it — becoming a curve vertex that slides along the line — once it is within
+//! [`SNAP_REL`] of `R`. When a vertex snaps and the opposite corner of one of its quads is on
+//! the same line while the other two corners are not, the quad lies across the line with its
+//! diagonal on it (Fig. 5): the nearer of the other two corners is pulled onto the line too,
+//! so that the line runs along edges.
+
+use super::driver::Simplifier;
+use super::setup::lambda_on;
+use super::smooth::Constraint;
+use super::work::step;
+use crate::mesh::INVALID;
+use glam::DVec3;
+
+/// A pulled vertex closer to its feature line than this fraction of the attraction radius
+/// snaps onto it.
+const SNAP_REL: f64 = 0.05;
+
+impl Simplifier {
+    /// `lambda` at working vertex `v` after it moved to `p` (1 without a density map).
+    #[inline]
+    pub(crate) fn update_lambda(&mut self, v: u32) {
+        let Some(rl) = &self.ref_lambda else { return };
+        let p = self.m.pos[v as usize];
+        self.lam[v as usize] = match self.cons[v as usize] {
+            Constraint::Free(t) => lambda_on(&self.reference, rl, p, t),
+            Constraint::Curve(s) => self.curves.lambda_at(p, s),
+            Constraint::Pinned => self.lam[v as usize],
+        };
+    }
+
+    /// Pulls the free vertex `v`, just projected to `q`, toward a nearby feature line.
+    /// Returns the new position; may turn `v` into a curve vertex.
+    pub(crate) fn attract(&mut self, v: u32, q: DVec3) -> DVec3 {
+        let r = self.opts.feature_radius * self.mu * self.lam[v as usize];
+        let Some((f, s)) = self.curves.nearest_attractor(q, r) else { return q };
+        let d = q.distance(f);
+        if d <= SNAP_REL * r {
+            self.cons[v as usize] = Constraint::Curve(s);
+            return f;
+        }
+        let target = q + (f - q) * (1.0 - d / r);
+        match self.cons[v as usize] {
+            Constraint::Free(t) => {
+                let (p, t) = self.reference.project(target, t);
+                self.cons[v as usize] = Constraint::Free(t);
+                p
+            }
+            _ => q,
+        }
+    }
+
+    /// Fig. 5: after `v` snapped onto a line, heals the quads around it that lie across the
+    /// line (their diagonal on it) by pulling a third corner onto the line.
+    pub(crate) fn heal_across(&mut self, v: u32) {
+        let Constraint::Curve(sv) = self.cons[v as usize] else { return };
+        let line = self.curves.curve_of[sv as usize];
+        let on_line = |s: &Self, x: u32| match s.cons[x as usize] {
+            Constraint::Curve(t) => s.curves.curve_of[t as usize] == line,
+            _ => false,
+        };
+        let fan: Vec<u32> = self.m.outgoing(v).collect();
+        for h in fan {
+            let (b, w, d) = (self.m.origin(step(h, 1)), self.m.origin(step(h, 2)), self.m.origin(step(h, 3)));
+            if !on_line(self, w) || on_line(self, b) || on_line(self, d) {
+                continue;
+            }
+            // the nearer of b and d goes onto the line (pinned or other-line corners stay)
+            let mut cands = Vec::with_capacity(2);
+            for x in [b, d] {
+                if let Constraint::Free(_) = self.cons[x as usize] {
+                    let (p, s) = self.curves.project(self.m.pos[x as usize], sv);
+                    cands.push((p.distance(self.m.pos[x as usize]), x, p, s));
+                }
+            }
+            cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            for (_, x, p, s) in cands {
+                if !self.m.would_flip(&[x], p, INVALID) {
+                    let from = self.m.pos[x as usize];
+                    self.m.pos[x as usize] = p;
+                    self.cons[x as usize] = Constraint::Curve(s);
+                    self.update_lambda(x);
+                    self.note_moved(x, from);
+                    break;
+                }
+            }
+        }
+    }
+}
+
+impl Simplifier {
+    /// True if the edge `a`-`b` runs along a feature line: both ends are on one line (a
+    /// pinned corner counts as on every line) and the edge's midpoint is on it too. Rotations
+    /// never remove such an edge (that would tear the feature the mesh already follows):
+    /// edge rotations of it, and vertex rotations (also the one inside an edge collapse)
+    /// around an end of it, are refused.
+    pub(crate) fn is_feature_edge(&self, a: u32, b: u32) -> bool {
+        if !self.curves.has_attractors() {
+            return false;
+        }
+        let seg = |x: u32| match self.cons[x as usize] {
+            Constraint::Curve(s) => Some(s),
+            _ => None,
+        };
+        let (sa, sb) = (seg(a), seg(b));
+        let pinned = |x: u32| self.cons[x as usize] == Constraint::Pinned;
+        let s = match (sa, sb) {
+            (Some(x), Some(y)) if self.curves.curve_of[x as usize] == self.curves.curve_of[y as usize] => x,
+            (Some(x), None) if pinned(b) => x,
+            (None, Some(y)) if pinned(a) => y,
+            _ => return false,
+        };
+        if !self.curves.attracts[self.curves.curve_of[s as usize] as usize] {
+            return false; // border edges are held by topology already
+        }
+        let (pa, pb) = (self.m.pos[a as usize], self.m.pos[b as usize]);
+        let mid = (pa + pb) * 0.5;
+        let (q, _) = self.curves.project(mid, s);
+        q.distance(mid) <= FEATURE_EDGE_REL * pa.distance(pb)
+    }
+
+    /// True if some edge at `v` runs along a feature line (other than the edge to `except`).
+    pub(crate) fn has_feature_edge(&self, v: u32, except: u32) -> bool {
+        if !self.curves.has_attractors() || matches!(self.cons[v as usize], Constraint::Free(_)) {
+            return false;
+        }
+        let mut nb = Vec::with_capacity(8);
+        self.m.neighbors_into(v, &mut nb);
+        nb.into_iter().any(|u| u != except && self.is_feature_edge(v, u))
+    }
+}
+
+/// An edge whose midpoint is within this fraction of its length from the line runs along it.
+const FEATURE_EDGE_REL: f64 = 0.1;

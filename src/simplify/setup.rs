@@ -1,0 +1,238 @@
+//! Building a [`Simplifier`]: the reference surface, the curves vertices are held to
+//! (borders, creases, user lines), the constraint of every vertex and the density map.
+
+use super::driver::Simplifier;
+use super::queue::{Ids, MaxQueue, MinQueue};
+use super::reference::{Curves, ReferenceSurface};
+use super::smooth::Constraint;
+use super::work::WorkMesh;
+use super::{Options, Report, SimplifyError};
+use crate::features::{self, Density, FeatureLine};
+use crate::mesh::{QuadMesh, TriMesh};
+use glam::DVec3;
+
+/// How the density map (paper Sec. 4.1) is given.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DensitySpec {
+    /// `lambda` (relative edge length) at each vertex of `M0`, e.g. from a PLY vertex
+    /// property; smoothed lightly and normalized.
+    PerVertex(Vec<f64>),
+    /// From curvature, with this strength (see [`features::curvature_density`]).
+    Curvature(f64),
+}
+
+/// What guides the simplification beyond the mesh itself (paper Sec. 4).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Guides {
+    /// User feature lines (points on the surface), enforced like creases.
+    pub lines: Vec<FeatureLine>,
+    /// The density map, if any.
+    pub density: Option<DensitySpec>,
+}
+
+/// Neighbour-averaging passes applied to a user density map so it varies slowly.
+const USER_DENSITY_SMOOTHING: usize = 2;
+
+/// The reference surface of a quad mesh: each quad split into four triangles around its
+/// centroid. Unlike a split on one diagonal this never creates an edge shared by more than
+/// two triangles (two quads may share a diagonal, e.g. around a doublet) and it follows
+/// a non-planar quad without favouring either diagonal. Reference vertex `i < V` is vertex
+/// `i` of the quad mesh; the centroids follow in quad order.
+fn centroid_split(m: &QuadMesh) -> Result<TriMesh, crate::mesh::MeshError> {
+    let mut p = m.positions().to_vec();
+    let mut t = Vec::with_capacity(m.quad_count() * 4);
+    for q in m.faces() {
+        let c = p.len() as u32;
+        p.push(q.iter().map(|&v| m.position(v)).sum::<DVec3>() * 0.25);
+        for i in 0..4 {
+            t.push([q[i], q[(i + 1) % 4], c]);
+        }
+    }
+    TriMesh::from_faces(p, &t)
+}
+
+impl Simplifier {
+    /// Prepares the simplification of `m0`, whose vertices stay on `reference` (`None`:
+    /// `m0` itself, each quad split into four triangles at its centroid). Creases are found
+    /// on the reference as [`Options::crease_angle_deg`] says; see [`Self::with_guides`] for
+    /// user feature lines and density maps.
+    ///
+    /// O(n log n) (spatial index).
+    ///
+    /// # Errors
+    /// A bad option or reference mesh.
+    pub fn new(m0: &QuadMesh, reference: Option<&TriMesh>, opts: Options) -> Result<Simplifier, SimplifyError> {
+        Self::with_guides(m0, reference, opts, &Guides::default())
+    }
+
+    /// Like [`Self::new`], with user feature lines and a density map (paper Sec. 4).
+    ///
+    /// # Errors
+    /// A bad option, reference mesh or density map.
+    pub fn with_guides(
+        m0: &QuadMesh,
+        reference: Option<&TriMesh>,
+        opts: Options,
+        guides: &Guides,
+    ) -> Result<Simplifier, SimplifyError> {
+        if !(opts.relaxation > 0.0 && opts.relaxation <= 1.0) {
+            return Err(SimplifyError::BadOption { name: "relaxation", value: opts.relaxation, range: "(0, 1]" });
+        }
+        if !(opts.feature_radius >= 0.0 && opts.feature_radius.is_finite()) {
+            return Err(SimplifyError::BadOption { name: "feature_radius", value: opts.feature_radius, range: ">= 0" });
+        }
+        let tri = match reference {
+            Some(t) => t.clone(),
+            None => centroid_split(m0)?,
+        };
+        let reference = ReferenceSurface::new(tri)?;
+        let mut lines = features::borders(&reference.mesh);
+        if let Some(angle) = opts.crease_angle_deg {
+            let min_len = opts.min_crease_length_rel * features::mean_edge_length(&reference.mesh);
+            lines.extend(features::creases(&reference.mesh, angle, min_len));
+        }
+        lines.extend(guides.lines.iter().filter(|l| l.points.len() >= 2).cloned());
+        let mut curves = Curves::new(&lines, opts.corner_angle_deg);
+        let ref_lambda = match &guides.density {
+            None => None,
+            Some(spec) => Some(reference_lambda(spec, m0, &reference.mesh, reference.mesh.vertex_count())?),
+        };
+        let m = WorkMesh::from_quad_mesh(m0);
+        let scale = m0.bbox_diagonal().max(f64::MIN_POSITIVE);
+        let on = 1e-9 * scale;
+        let cons: Vec<Constraint> = (0..m.vertex_slots() as u32)
+            .map(|v| {
+                let p = m.pos[v as usize];
+                if curves.corner_near(p, on).is_some() {
+                    return Constraint::Pinned;
+                }
+                // border vertices are on a border curve by construction; any vertex lying
+                // on a feature line starts on it
+                if let Some((q, s)) = curves.nearest(p) {
+                    let border_curve = !curves.attracts[curves.curve_of[s as usize] as usize];
+                    if m.is_border_vertex(v) || (q.distance(p) <= on && !border_curve) {
+                        return Constraint::Curve(s);
+                    }
+                }
+                Constraint::Free(reference.nearest(p).1)
+            })
+            .collect();
+        let mut lam = vec![1.0; m.vertex_slots()];
+        if let Some(rl) = &ref_lambda {
+            for s in 0..curves.seg.len() {
+                curves.seg_lambda[s] = curves.seg[s].map(|p| lambda_on(&reference, rl, p, reference.nearest(p).1));
+            }
+            for v in 0..m.vertex_slots() {
+                let p = m.pos[v];
+                lam[v] = match cons[v] {
+                    Constraint::Free(t) => lambda_on(&reference, rl, p, t),
+                    Constraint::Curve(s) => curves.lambda_at(p, s),
+                    Constraint::Pinned => lambda_on(&reference, rl, p, reference.nearest(p).1),
+                };
+            }
+        }
+        let ids = Ids::new(m.face_slots());
+        let nv = m.vertex_slots();
+        let area = reference.area;
+        let mu = (area / m0.quad_count() as f64).sqrt();
+        Ok(Simplifier {
+            cq_key: vec![f32::INFINITY; ids.collapse_count()],
+            cq_in: vec![false; ids.collapse_count()],
+            rq_key: vec![0.0; ids.rotate_count(nv)],
+            rq_in: vec![false; ids.rotate_count(nv)],
+            rq_refused: vec![false; ids.rotate_count(nv)],
+            mark: vec![0; nv],
+            sched: vec![0; nv],
+            seen: vec![0; nv],
+            stamp: 0,
+            move_epoch: 1,
+            dirty: Vec::new(),
+            touched: Vec::new(),
+            fan_buf: Vec::new(),
+            cq: MinQueue::default(),
+            rq: MaxQueue::default(),
+            report: Report { quads_in: m0.quad_count(), ..Report::default() },
+            quads_in: m0.quad_count(),
+            started: false,
+            since_area: 0,
+            debug_checks: false,
+            lam,
+            ref_lambda,
+            moved_from: Vec::new(),
+            m,
+            reference,
+            curves,
+            cons,
+            opts,
+            mu,
+            area,
+            ids,
+        })
+    }
+}
+
+/// `lambda` at point `p` of reference triangle `t`, interpolated from its corners.
+pub(crate) fn lambda_on(reference: &ReferenceSurface, ref_lambda: &[f64], p: DVec3, t: u32) -> f64 {
+    let w = reference.bary(p, t);
+    let c = reference.mesh.face(t);
+    let l: f64 = (0..3).map(|i| w[i].clamp(0.0, 1.0) * ref_lambda[c[i] as usize]).sum();
+    let s: f64 = w.iter().map(|x| x.clamp(0.0, 1.0)).sum();
+    if s > 0.0 {
+        l / s
+    } else {
+        ref_lambda[c[0] as usize]
+    }
+}
+
+/// The normalized `lambda` at each reference vertex.
+fn reference_lambda(
+    spec: &DensitySpec,
+    m0: &QuadMesh,
+    reference: &TriMesh,
+    n: usize,
+) -> Result<Vec<f64>, SimplifyError> {
+    let d = match spec {
+        DensitySpec::Curvature(strength) => features::curvature_density(reference, *strength),
+        DensitySpec::PerVertex(values) => {
+            if values.len() != m0.vertex_count() {
+                return Err(SimplifyError::Density(features::DensityError::WrongLength {
+                    found: values.len(),
+                    expected: m0.vertex_count(),
+                }));
+            }
+            // reference vertex i < V is M0's vertex i when they coincide (a triangle input:
+            // M0 adds border midpoints after the input's vertices; a quad input: centroids
+            // follow); any other reference vertex takes the value of its nearest M0 vertex
+            // among the corners of its triangles
+            let mut lam = vec![f64::NAN; n];
+            for i in 0..n.min(m0.vertex_count()) {
+                if reference.position(i as u32) == m0.position(i as u32) {
+                    lam[i] = values[i];
+                }
+            }
+            for _ in 0..n {
+                let mut changed = false;
+                for v in 0..n as u32 {
+                    if lam[v as usize].is_nan() {
+                        let known: Vec<f64> =
+                            reference.neighbors(v).map(|u| lam[u as usize]).filter(|x| !x.is_nan()).collect();
+                        if !known.is_empty() {
+                            lam[v as usize] = known.iter().sum::<f64>() / known.len() as f64;
+                            changed = true;
+                        }
+                    }
+                }
+                if !changed {
+                    break;
+                }
+            }
+            for x in &mut lam {
+                if x.is_nan() {
+                    *x = 1.0;
+                }
+            }
+            Density::new(lam, reference)?.smoothed(reference, USER_DENSITY_SMOOTHING).normalized(reference)
+        }
+    };
+    Ok(d.lambda)
+}
