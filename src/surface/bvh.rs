@@ -3,11 +3,13 @@
 //!
 //! Layout: internal nodes are stored depth-first in one `Vec`, 64 bytes each (one cache
 //! line) holding the boxes of *both* children (in `f32`, rounded outwards so they stay
-//! conservative) and, per child, a node index or a leaf's range of triangle *slots*. Triangle corners are copied into slot order (72 bytes per triangle) so a leaf
-//! reads contiguous memory.
+//! conservative) and, per child, a node index or a leaf's range of triangle *slots*.
+//! Triangle corners are copied into slot order (72 bytes per triangle) so a leaf reads
+//! contiguous memory.
 //!
-//! Build: binned SAH (16 bins on each axis, centroids), leaves of at most
-//! [`MAX_LEAF`] triangles; below depth [`SAH_DEPTH`] the split becomes an object median
+//! Build: binned SAH (16 bins along the longest centroid axis; binning all three axes made
+//! queries 2% cheaper but the build twice as slow), leaves of at most [`MAX_LEAF`]
+//! triangles; below depth [`SAH_DEPTH`] the split becomes an object median
 //! (so the depth stays bounded on any input), and at [`MAX_DEPTH`] a leaf is forced, which
 //! bounds the traversal stack. O(n log n), single-threaded, deterministic.
 //!
@@ -427,51 +429,49 @@ impl Builder {
         (Child { index: idx as u32, count: 0 }, lo, hi)
     }
 
-    /// Binned SAH: partitions `prims[start..end]` and returns the split position, or
-    /// `None` if no bin boundary separates the centroids.
+    /// Binned SAH along the longest centroid axis: partitions `prims[start..end]` and
+    /// returns the split position, or `None` if no bin boundary separates the centroids.
     fn sah_split(&mut self, start: usize, end: usize, clo: DVec3, chi: DVec3) -> Option<usize> {
         let ext = chi - clo;
-        let mut best: Option<(f64, usize, usize)> = None; // (cost, axis, first bin on the right)
-        for axis in 0..3 {
-            // centroids are finite, so the extent is finite and >= 0
-            if ext[axis] <= 0.0 {
+        let axis = ext.max_position();
+        // centroids are finite, so the extent is finite and >= 0
+        if ext[axis] <= 0.0 {
+            return None;
+        }
+        let scale = BINS as f64 / ext[axis];
+        let mut count = [0usize; BINS];
+        let mut blo = [DVec3::INFINITY; BINS];
+        let mut bhi = [DVec3::NEG_INFINITY; BINS];
+        for &p in &self.prims[start..end] {
+            let b = bin(self.centroid[p as usize][axis], clo[axis], scale);
+            count[b] += 1;
+            blo[b] = blo[b].min(self.lo[p as usize]);
+            bhi[b] = bhi[b].max(self.hi[p as usize]);
+        }
+        // right-to-left sweep: cost of the right side starting at bin i
+        let mut right_cost = [0.0f64; BINS];
+        let (mut rlo, mut rhi, mut rn) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
+        for i in (1..BINS).rev() {
+            rlo = rlo.min(blo[i]);
+            rhi = rhi.max(bhi[i]);
+            rn += count[i];
+            right_cost[i] = if rn > 0 { half_area(rlo, rhi) * rn as f64 } else { 0.0 };
+        }
+        let mut best: Option<(f64, usize)> = None; // (cost, first bin on the right)
+        let (mut llo, mut lhi, mut ln) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
+        for i in 1..BINS {
+            llo = llo.min(blo[i - 1]);
+            lhi = lhi.max(bhi[i - 1]);
+            ln += count[i - 1];
+            if ln == 0 || ln == end - start {
                 continue;
             }
-            let scale = BINS as f64 / ext[axis];
-            let mut count = [0usize; BINS];
-            let mut blo = [DVec3::INFINITY; BINS];
-            let mut bhi = [DVec3::NEG_INFINITY; BINS];
-            for &p in &self.prims[start..end] {
-                let b = bin(self.centroid[p as usize][axis], clo[axis], scale);
-                count[b] += 1;
-                blo[b] = blo[b].min(self.lo[p as usize]);
-                bhi[b] = bhi[b].max(self.hi[p as usize]);
-            }
-            // right-to-left sweep: cost of the right side starting at bin i
-            let mut right_cost = [0.0f64; BINS];
-            let (mut rlo, mut rhi, mut rn) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
-            for i in (1..BINS).rev() {
-                rlo = rlo.min(blo[i]);
-                rhi = rhi.max(bhi[i]);
-                rn += count[i];
-                right_cost[i] = if rn > 0 { half_area(rlo, rhi) * rn as f64 } else { 0.0 };
-            }
-            let (mut llo, mut lhi, mut ln) = (DVec3::INFINITY, DVec3::NEG_INFINITY, 0usize);
-            for i in 1..BINS {
-                llo = llo.min(blo[i - 1]);
-                lhi = lhi.max(bhi[i - 1]);
-                ln += count[i - 1];
-                if ln == 0 || ln == end - start {
-                    continue;
-                }
-                let cost = half_area(llo, lhi) * ln as f64 + right_cost[i];
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, axis, i));
-                }
+            let cost = half_area(llo, lhi) * ln as f64 + right_cost[i];
+            if best.is_none_or(|(c, _)| cost < c) {
+                best = Some((cost, i));
             }
         }
-        let (_, axis, split) = best?;
-        let scale = BINS as f64 / ext[axis];
+        let (_, split) = best?;
         // in-place partition: bins < split to the left
         let (mut i, mut j) = (start, end);
         while i < j {
