@@ -2,8 +2,14 @@
 //!
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
+mod convert;
+mod load;
+mod output;
 mod progress;
+mod render;
+mod simplify;
 mod stats;
+mod stub_io;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -25,6 +31,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Draw meshes to a PNG picture (several meshes: a labelled sheet, by default with one shared camera).
+    Render(render::RenderArgs),
     /// Table 1 metrics of a mesh (quads, valence, regularity, homeometry, topology), and with
     /// --reference its Hausdorff distance to the original.
     ///
@@ -51,6 +59,25 @@ enum Command {
     ///   quadlod stats out.obj -r bunny.obj --json > stats.json
     #[command(verbatim_doc_comment)]
     Stats(stats::StatsArgs),
+    /// Convert a mesh to OBJ, PLY or OFF, validating and repairing it on the way.
+    ///
+    /// Reads OBJ, PLY, OFF, glTF or GLB; merges duplicate vertices, drops degenerate,
+    /// duplicate and unused elements, fixes orientation and splits non-manifold elements
+    /// (each repair is reported on stderr), and writes the result atomically. Pure quad
+    /// meshes stay quads; mixed polygons are triangulated.
+    Convert(convert::Args),
+    /// Simplify a quad mesh (or a triangle mesh, converted to quads first) to a quad count.
+    ///
+    /// The paper's method (Tarini et al. 2010): the shortest edge or diagonal is collapsed
+    /// first, profitable edge and vertex rotations in between, doublets removed as they
+    /// appear, and tangent-space smoothing that keeps every vertex on the original surface.
+    /// Border vertices slide along the border; sharp border corners stay.
+    ///
+    /// Examples:
+    ///   quadlod simplify bunny.obj --quads 5000 -o bunny5k.obj
+    ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
+    #[command(verbatim_doc_comment)]
+    Simplify(simplify::Args),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +93,9 @@ fn main() -> ExitCode {
             let _ = &ctx;
             Ok(())
         }
+        Some(Command::Render(args)) => render::run(args, ctx.quiet),
+        Some(Command::Convert(args)) => convert::run(&args, &ctx),
+        Some(Command::Simplify(args)) => simplify::run(&args, &ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
