@@ -98,6 +98,8 @@ pub(crate) struct AugmentStats {
     pub paths: usize,
     /// Total number of pairs changed by them (a path of k pairs adds one and changes k).
     pub pairs_changed: usize,
+    /// Searches abandoned because a walk broke its bound (never, unless there is a bug).
+    pub broken: usize,
 }
 
 /// The triangles each triangle can pair with (across its three edges; `INVALID` across a
@@ -125,6 +127,9 @@ pub(crate) struct Augmenter {
     mark_stamp: u32,
     touched: usize,
     queue: Vec<u32>,
+    merged: Vec<u32>,
+    /// Set if a walk exceeded its bound (a broken invariant): the search gives up.
+    broken: bool,
 }
 
 impl Augmenter {
@@ -139,6 +144,8 @@ impl Augmenter {
             mark_stamp: 0,
             touched: 0,
             queue: Vec::new(),
+            merged: Vec::new(),
+            broken: false,
         }
     }
 
@@ -165,11 +172,18 @@ impl Augmenter {
     /// The base of the blossom containing touched triangle `x` (with path halving).
     #[inline]
     fn base(&mut self, mut x: u32) -> u32 {
+        let mut steps = 0;
         while self.uf[x as usize] != x {
             let p = self.uf[x as usize];
             let g = self.uf[p as usize];
             self.uf[x as usize] = g;
             x = g;
+            steps += 1;
+            if steps > self.touched {
+                // a cycle: impossible, but a search must end whatever happens
+                self.broken = true;
+                break;
+            }
         }
         x
     }
@@ -177,7 +191,8 @@ impl Augmenter {
     fn lca(&mut self, m: &Matching, mut a: u32, mut b: u32) -> u32 {
         Self::bump(&mut self.mark_stamp, &mut self.mark);
         let s = self.mark_stamp;
-        loop {
+        let limit = self.touched + 1;
+        for _ in 0..limit {
             a = self.base(a);
             self.mark[a as usize] = s;
             let ma = m.mate[a as usize];
@@ -186,24 +201,34 @@ impl Augmenter {
             }
             a = self.parent[ma as usize];
         }
-        loop {
+        for _ in 0..limit {
             b = self.base(b);
             if self.mark[b as usize] == s {
                 return b;
             }
             b = self.parent[m.mate[b as usize] as usize];
         }
+        self.broken = true;
+        b
     }
 
     /// Walks from `v` up to blossom base `b`, re-pointing parents across the new blossom
-    /// (toward `child`), merging every base met into `b` and making the inner triangles on
-    /// the way outer (queued). Triangles of blossoms contracted earlier are outer already.
+    /// (toward `child`), recording every base met (merged into `b` by the caller once both
+    /// sides are walked: merging earlier would stop the walk inside an older blossom) and
+    /// making the inner triangles on the way outer (queued). The triangles of older
+    /// blossoms are outer already.
     fn contract_path(&mut self, m: &Matching, mut v: u32, b: u32, mut child: u32) {
-        while self.base(v) != b {
+        let mut steps = 0;
+        while self.base(v) != b && !self.broken {
+            steps += 1;
+            if steps > self.touched {
+                self.broken = true;
+                break;
+            }
             let mv = m.mate[v as usize];
             let (bv, bm) = (self.base(v), self.base(mv));
-            self.uf[bv as usize] = b;
-            self.uf[bm as usize] = b;
+            self.merged.push(bv);
+            self.merged.push(bm);
             if !self.outer[mv as usize] {
                 self.outer[mv as usize] = true;
                 self.queue.push(mv);
@@ -220,6 +245,7 @@ impl Augmenter {
         debug_assert_eq!(m.mate[root as usize], INVALID);
         Self::bump(&mut self.stamp, &mut self.seen);
         self.touched = 0;
+        self.broken = false;
         self.queue.clear();
         self.ensure(root);
         self.outer[root as usize] = true;
@@ -241,8 +267,15 @@ impl Augmenter {
                     || (mt != INVALID && self.seen[mt as usize] == self.stamp && self.parent[mt as usize] != INVALID);
                 if to_outer {
                     let cur = self.lca(m, v, to);
+                    self.merged.clear();
                     self.contract_path(m, v, cur, to);
                     self.contract_path(m, to, cur, v);
+                    for &x in &self.merged {
+                        self.uf[x as usize] = cur;
+                    }
+                    if self.broken {
+                        return 0;
+                    }
                 } else if self.parent[to as usize] == INVALID {
                     self.parent[to as usize] = v;
                     if mt == INVALID {
@@ -260,19 +293,30 @@ impl Augmenter {
         0
     }
 
-    /// Flips the matching along the path ending at free triangle `end`.
+    /// Flips the matching along the path ending at free triangle `end`. The path is walked
+    /// (and bounded) before anything changes, so a broken tree cannot corrupt the matching.
     fn apply(&mut self, m: &mut Matching, end: u32) -> usize {
+        self.merged.clear();
+        Self::bump(&mut self.mark_stamp, &mut self.mark);
+        let s = self.mark_stamp;
         let mut v = end;
-        let mut pairs = 0;
         while v != INVALID {
             let pv = self.parent[v as usize];
-            let next = m.mate[pv as usize];
-            m.mate[v as usize] = pv;
-            m.mate[pv as usize] = v;
-            pairs += 1;
-            v = next;
+            if pv == INVALID || self.mark[v as usize] == s || self.mark[pv as usize] == s {
+                self.broken = true;
+                return 0;
+            }
+            self.mark[v as usize] = s;
+            self.mark[pv as usize] = s;
+            self.merged.push(v);
+            self.merged.push(pv);
+            v = m.mate[pv as usize];
         }
-        pairs
+        for pair in self.merged.chunks_exact(2) {
+            m.mate[pair[0] as usize] = pair[1];
+            m.mate[pair[1] as usize] = pair[0];
+        }
+        self.merged.len() / 2
     }
 }
 
@@ -298,6 +342,7 @@ pub(crate) fn augment(
             continue;
         }
         let k = aug.augment_from(nb, m, t, b);
+        st.broken += usize::from(aug.broken);
         if k > 0 {
             st.paths += 1;
             st.pairs_changed += k;
@@ -398,5 +443,237 @@ mod tests {
         assert_eq!(st.paths, 0, "the only path is 40 triangles long");
         let st = augment(&nb, &mut m, |_| usize::MAX, |_, _| {});
         assert_eq!(st.paths, 1);
+    }
+
+    /// Maximum matching size by exhaustive search over subsets (graphs of ≤ 22 nodes).
+    fn brute_force_max(nb: &[[u32; 3]]) -> usize {
+        fn go(mask: u32, nb: &[[u32; 3]], memo: &mut std::collections::HashMap<u32, usize>) -> usize {
+            if mask == 0 {
+                return 0;
+            }
+            if let Some(&r) = memo.get(&mask) {
+                return r;
+            }
+            let i = mask.trailing_zeros();
+            let rest = mask & !(1 << i);
+            let mut best = go(rest, nb, memo);
+            for &j in &nb[i as usize] {
+                if j != INVALID && rest & (1 << j) != 0 {
+                    best = best.max(1 + go(rest & !(1 << j), nb, memo));
+                }
+            }
+            memo.insert(mask, best);
+            best
+        }
+        go((1u32 << nb.len()) - 1, nb, &mut std::collections::HashMap::new())
+    }
+
+    /// Small random triangle meshes: random patches of a jittered grid with random
+    /// diagonals, so that the dual graphs have odd cycles (blossoms) and borders.
+    fn random_patch(seed: u64) -> Option<Tris> {
+        let mut x = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        let mut rnd = |n: u64| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x % n
+        };
+        let (w, h) = (2 + rnd(4) as u32, 2 + rnd(3) as u32);
+        let id = |i: u32, j: u32| j * (w + 1) + i;
+        let mut f = Vec::new();
+        for j in 0..h {
+            for i in 0..w {
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                if rnd(2) == 0 {
+                    f.push([a, b, c]);
+                    f.push([a, c, d]);
+                } else {
+                    f.push([a, b, d]);
+                    f.push([b, c, d]);
+                }
+            }
+        }
+        // drop some triangles, keep the result only if it is still a valid mesh
+        let keep: Vec<[u32; 3]> = f.into_iter().filter(|_| rnd(5) != 0).take(22).collect();
+        let mut used = vec![u32::MAX; ((w + 1) * (h + 1)) as usize];
+        let mut pos = Vec::new();
+        let faces: Vec<[u32; 3]> = keep
+            .iter()
+            .map(|t| {
+                t.map(|v| {
+                    if used[v as usize] == u32::MAX {
+                        used[v as usize] = pos.len() as u32;
+                        pos.push(DVec3::new((v % (w + 1)) as f64, (v / (w + 1)) as f64, 0.0));
+                    }
+                    used[v as usize]
+                })
+            })
+            .collect();
+        let m = crate::TriMesh::from_faces(pos, &faces).ok()?;
+        Some(Tris::from_mesh(&m))
+    }
+
+    #[test]
+    fn unlimited_augmenting_reaches_a_maximum_matching() {
+        let mut cases = 0;
+        for seed in 0..1500u64 {
+            let Some(tris) = random_patch(seed) else { continue };
+            let nb = partners(&tris);
+            let best = brute_force_max(&nb);
+            for start in [0, 1] {
+                // from the greedy matching, and from the empty one
+                let mut m = if start == 0 { greedy(&tris).0 } else { Matching { mate: vec![INVALID; nb.len()] } };
+                let st = augment(&nb, &mut m, |_| usize::MAX, |_, _| {});
+                assert_eq!(st.broken, 0, "seed {seed}");
+                check_matching(&tris, &m);
+                let size = m.mate.iter().filter(|&&x| x != INVALID).count() / 2;
+                assert_eq!(size, best, "seed {seed}: matching of {size} pairs, maximum {best}");
+            }
+            cases += 1;
+        }
+        assert!(cases >= 200, "only {cases} random patches were valid meshes");
+    }
+
+    /// The textbook O(V^3) Edmonds algorithm (full scans, no union-find): the reference.
+    fn reference_max(nb: &[[u32; 3]]) -> usize {
+        let n = nb.len();
+        let none = usize::MAX;
+        let mut mate = vec![none; n];
+        let adj = |v: usize| nb[v].iter().filter(|&&u| u != INVALID).map(|&u| u as usize).collect::<Vec<_>>();
+        let mut size = 0;
+        for root in 0..n {
+            if mate[root] != none {
+                continue;
+            }
+            let (mut used, mut p, mut base) = (vec![false; n], vec![none; n], (0..n).collect::<Vec<_>>());
+            used[root] = true;
+            let mut q = std::collections::VecDeque::from([root]);
+            let mut found = none;
+            'bfs: while let Some(v) = q.pop_front() {
+                for to in adj(v) {
+                    if base[v] == base[to] || mate[v] == to {
+                        continue;
+                    }
+                    if to == root || (mate[to] != none && p[mate[to]] != none) {
+                        // lca
+                        let mut seen = vec![false; n];
+                        let mut a = v;
+                        loop {
+                            a = base[a];
+                            seen[a] = true;
+                            if mate[a] == none {
+                                break;
+                            }
+                            a = p[mate[a]];
+                        }
+                        let mut b = to;
+                        let cur = loop {
+                            b = base[b];
+                            if seen[b] {
+                                break b;
+                            }
+                            b = p[mate[b]];
+                        };
+                        let mut blossom = vec![false; n];
+                        for (start, child) in [(v, to), (to, v)] {
+                            let (mut x, mut c) = (start, child);
+                            while base[x] != cur {
+                                blossom[base[x]] = true;
+                                blossom[base[mate[x]]] = true;
+                                p[x] = c;
+                                c = mate[x];
+                                x = p[mate[x]];
+                            }
+                        }
+                        for i in 0..n {
+                            if blossom[base[i]] {
+                                base[i] = cur;
+                                if !used[i] {
+                                    used[i] = true;
+                                    q.push_back(i);
+                                }
+                            }
+                        }
+                    } else if p[to] == none {
+                        p[to] = v;
+                        if mate[to] == none {
+                            found = to;
+                            break 'bfs;
+                        }
+                        used[mate[to]] = true;
+                        q.push_back(mate[to]);
+                    }
+                }
+            }
+            let mut v = found;
+            if v != none {
+                size += 1;
+            }
+            while v != none {
+                let pv = p[v];
+                let ppv = mate[pv];
+                mate[v] = pv;
+                mate[pv] = v;
+                v = ppv;
+            }
+        }
+        size
+    }
+
+    #[test]
+    fn augmenting_matches_the_textbook_algorithm_on_larger_meshes() {
+        // jittered grids with random diagonals and holes, up to a few hundred triangles:
+        // big enough for blossoms nested in blossoms
+        let mut cases = 0;
+        for seed in 0..600u64 {
+            let mut x = seed.wrapping_mul(0x2545_F491_4F6C_DD1D) | 1;
+            let mut rnd = |n: u64| {
+                x ^= x << 13;
+                x ^= x >> 7;
+                x ^= x << 17;
+                x % n
+            };
+            let (w, h) = (3 + rnd(14) as u32, 3 + rnd(10) as u32);
+            let id = |i: u32, j: u32| j * (w + 1) + i;
+            let mut f = Vec::new();
+            for j in 0..h {
+                for i in 0..w {
+                    let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                    let pair = if rnd(2) == 0 { [[a, b, c], [a, c, d]] } else { [[a, b, d], [b, c, d]] };
+                    for t in pair {
+                        if rnd(40) != 0 {
+                            f.push(t);
+                        }
+                    }
+                }
+            }
+            let pos: Vec<DVec3> =
+                (0..(w + 1) * (h + 1)).map(|v| DVec3::new((v % (w + 1)) as f64, (v / (w + 1)) as f64, 0.0)).collect();
+            let mut used = vec![false; pos.len()];
+            f.iter().flatten().for_each(|&v| used[v as usize] = true);
+            let mut remap = vec![0u32; pos.len()];
+            let mut p2 = Vec::new();
+            for (v, &u) in used.iter().enumerate() {
+                if u {
+                    remap[v] = p2.len() as u32;
+                    p2.push(pos[v]);
+                }
+            }
+            let faces: Vec<[u32; 3]> = f.iter().map(|t| t.map(|v| remap[v as usize])).collect();
+            let Ok(m) = crate::TriMesh::from_faces(p2, &faces) else { continue };
+            let tris = Tris::from_mesh(&m);
+            let nb = partners(&tris);
+            let best = reference_max(&nb);
+            for start in [0, 1] {
+                let mut mt = if start == 0 { greedy(&tris).0 } else { Matching { mate: vec![INVALID; nb.len()] } };
+                let st = augment(&nb, &mut mt, |_| usize::MAX, |_, _| {});
+                assert_eq!(st.broken, 0, "seed {seed}");
+                check_matching(&tris, &mt);
+                let size = mt.mate.iter().filter(|&&x| x != INVALID).count() / 2;
+                assert_eq!(size, best, "seed {seed}: {size} pairs, maximum {best}");
+            }
+            cases += 1;
+        }
+        assert!(cases >= 100, "only {cases} meshes were valid");
     }
 }
