@@ -1,3 +1,9 @@
-//! The single integration-test binary (one module per area).
+//! The single integration-test binary (one module per area; one binary links the crate once).
 
+mod common;
+mod io;
+mod metrics;
 mod quadrangulate;
+mod render;
+mod simplify;
+mod validate;
