@@ -10,9 +10,6 @@ use quadlod::quadrangulate::{quadrangulate, Options};
 use quadlod::TriMesh;
 use std::hint::black_box;
 
-#[path = "../tests/quadrangulate/read.rs"]
-#[allow(dead_code)]
-mod read;
 #[path = "../tests/quadrangulate/shapes.rs"]
 #[allow(dead_code)]
 mod shapes;
@@ -21,8 +18,14 @@ fn meshes() -> Vec<(String, TriMesh)> {
     // 20 · 4^8 = 1,310,720 triangles
     let mut out = vec![("bumpy_sphere_1.3M".to_string(), shapes::bumpy_sphere(8))];
     // the Stanford bunny subdivided twice: 69,451 · 16 = 1,111,216 triangles
-    let bunny = std::path::Path::new("../shared/data/meshes/bunny.obj");
-    match read::read_tri(bunny) {
+    let bunny = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes/bunny.obj"));
+    let read = quadlod::io::read_mesh(bunny).map_err(|e| e.to_string()).and_then(|p| {
+        match quadlod::validate(&p, &Default::default()).map_err(|e| e.to_string())?.mesh {
+            quadlod::ValidMesh::Tri(t) => Ok(t),
+            quadlod::ValidMesh::Quad(_) => Err("not triangles".to_string()),
+        }
+    });
+    match read {
         Ok(t) => out.push(("bunny_x16_1.1M".to_string(), shapes::subdivide(&t, 2))),
         Err(e) => println!("bunny skipped: {e}"),
     }

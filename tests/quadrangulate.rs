@@ -2,8 +2,6 @@
 //! for exactly n/2 quads, the mesh invariants, unchanged topology, vertex provenance and
 //! orientation.
 
-mod measure;
-mod read;
 pub mod shapes;
 
 use glam::DVec3;
@@ -14,7 +12,7 @@ use shapes::Rng;
 use std::collections::HashSet;
 use std::path::Path;
 
-const SHARED: &str = "../shared/data/meshes";
+const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes");
 
 /// The option sets every shape is converted with: the default, the paper's method (no
 /// augmenting paths: everything step 1's greedy leaves is crawled) and a tiny budget.
@@ -155,7 +153,8 @@ fn grid_structured_shapes_come_out_regular() {
     let g = shapes::genus3(4, Some(&mut Rng::new(3)));
     let q = check("genus3", &g, &Options::default());
     assert_eq!(q.report.crawled_triangles, 0);
-    assert!(measure::quality(&q.mesh).h_std < 1e-9, "all quads are unit squares");
+    let h = quadlod::metrics::mesh_stats(&q.mesh.to_poly()).unwrap().homeometry.all.unwrap();
+    assert!(h.std < 1e-9, "all quads are unit squares: {h:?}");
 }
 
 #[test]
@@ -247,6 +246,18 @@ fn progress_is_reported_and_ends_complete() {
     assert!(calls.iter().all(|p| p.done <= p.total));
 }
 
+/// Reads a shared mesh through the crate's reader and validation (with its repairs; quad
+/// meshes are split into triangles so that every file is a conversion case).
+fn read_shared(path: &Path) -> Result<TriMesh, String> {
+    let poly = quadlod::io::read_mesh(path).map_err(|e| e.to_string())?;
+    let mut repairs = quadlod::RepairOptions::default();
+    repairs.triangulate_quads = true;
+    match quadlod::validate(&poly, &repairs).map_err(|e| e.to_string())?.mesh {
+        quadlod::ValidMesh::Tri(t) => Ok(t),
+        quadlod::ValidMesh::Quad(_) => Err("validation kept quads".into()),
+    }
+}
+
 #[test]
 fn shared_meshes() {
     let dir = Path::new(SHARED);
@@ -260,27 +271,82 @@ fn shared_meshes() {
     let mut checked = 0;
     for path in &files {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        let tri = match read::read_tri(path) {
-            Ok(t) => t,
-            Err(e) => {
-                // beetle.obj is non-manifold: it needs the repairs of `validate`
-                println!("quadrangulate::shared_meshes: {name} skipped: {e}");
-                continue;
-            }
-        };
+        let tri = read_shared(path).unwrap_or_else(|e| panic!("{name}: {e}"));
         for opt in [Options::default(), Options { augment_budget: 0 }] {
             let q = check(&name, &tri, &opt);
             if name == "bunny.obj" && opt == Options::default() {
-                let m = measure::quality(&q.mesh);
                 // the paper's conversion: ~35K quads, 88% regular, max valence 12, std 0.34
-                assert!(m.regular_interior_pct >= 88.0, "{m:?}");
-                assert!(m.h_std <= 0.34, "{m:?}");
-                assert!(m.max_valence <= 12, "{m:?}");
+                let t = quadlod::metrics::mesh_stats(&q.mesh.to_poly()).unwrap().table1();
+                assert_eq!(t.quads, 34_726);
+                assert!(t.regular_pct.unwrap() >= 88.0, "{t:?}");
+                assert!(t.homeometry_std.unwrap() <= 0.34, "{t:?}");
+                assert!(t.max_valence.unwrap() <= 12, "{t:?}");
             }
         }
         checked += 1;
     }
-    assert!(checked >= 10, "only {checked} shared meshes checked");
+    assert_eq!(checked, files.len());
+    assert!(checked >= 12, "only {checked} shared meshes checked");
+}
+
+/// Runs the `quadlod` binary; returns (exit code, stdout, stderr).
+fn quadlod(args: &[&std::ffi::OsStr]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod")).args(args).output().unwrap();
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    (out.status.code().unwrap_or(-1), text(&out.stdout), text(&out.stderr))
+}
+
+#[test]
+fn cli_converts_reports_and_refuses() {
+    let dir = std::env::temp_dir().join(format!("quadlod-quadrangulate-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let os = |p: &Path| p.as_os_str().to_owned();
+    let s = |t: &str| std::ffi::OsString::from(t);
+    // an odd open strip, written as OBJ
+    let strip = shapes::strip(7, false);
+    let input = dir.join("strip.obj");
+    quadlod::io::write_mesh(&input, &strip.to_poly(), &Default::default()).unwrap();
+    let out = dir.join("strip_quads.ply");
+    let (code, stdout, stderr) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&out)]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("7 triangles -> 4 quads"), "{stdout}");
+    assert!(stdout.contains("1 border split"), "{stdout}");
+    assert!(stdout.contains("regular"), "{stdout}");
+    let back = quadlod::io::read_mesh(&out).unwrap();
+    assert_eq!(back.arity_histogram(), vec![(4, 4)]);
+    assert_eq!(back.vertex_count(), strip.vertex_count() + 1);
+    // JSON
+    let (code, stdout, stderr) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&out), &s("--json"), &s("-q")]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["report"]["quads_out"], 4);
+    assert_eq!(v["quality"]["quads"], 4);
+    // a quad mesh is refused unless asked for; the output is never the input
+    let quads = dir.join("quads.obj");
+    quadlod::io::write_mesh(&quads, &out_mesh(&out), &Default::default()).unwrap();
+    let (code, _, stderr) = quadlod(&[&s("quadrangulate"), &os(&quads), &os(&dir.join("x.obj"))]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("already a pure quad mesh"), "{stderr}");
+    let (code, stdout, stderr) =
+        quadlod(&[&s("quadrangulate"), &os(&quads), &os(&dir.join("x.obj")), &s("--triangulate-quads")]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("8 triangles -> 4 quads"), "{stdout}");
+    let (code, _, stderr) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&input)]);
+    assert_eq!(code, 1);
+    assert!(stderr.contains("refusing to overwrite"), "{stderr}");
+    // a missing file and a bad extension are errors, not panics
+    let (code, _, stderr) = quadlod(&[&s("quadrangulate"), &os(&dir.join("none.obj")), &os(&out)]);
+    assert_eq!(code, 1, "{stderr}");
+    let (code, _, _) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&dir.join("out.stl"))]);
+    assert_eq!(code, 1);
+    let (code, stdout, _) = quadlod(&[&s("quadrangulate"), &s("--help")]);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("--augment-budget") && stdout.contains("Sec. 6"), "{stdout}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn out_mesh(p: &Path) -> quadlod::PolyMesh {
+    quadlod::io::read_mesh(p).unwrap()
 }
 
 /// A random closed triangulation: a perturbed icosphere with random edge flips.

@@ -82,7 +82,7 @@ impl Default for Options {
 }
 
 /// What [`quadrangulate`] did.
-#[derive(Debug, Clone, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Report {
     /// Triangles of the input.
     pub triangles_in: usize,

@@ -6,6 +6,7 @@ mod convert;
 mod load;
 mod output;
 mod progress;
+mod quadrangulate;
 mod render;
 mod simplify;
 mod stats;
@@ -78,6 +79,29 @@ enum Command {
     ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
     #[command(verbatim_doc_comment)]
     Simplify(simplify::Args),
+    /// Convert a triangle mesh into a pure quad mesh with exactly half as many faces
+    /// (paper Sec. 6, "no complexity increase").
+    ///
+    /// Every input vertex is kept with its index; each connected component with an odd
+    /// number of triangles gets its longest border edge split at the midpoint first (the only
+    /// new vertices). Step 1 pairs triangles into quads: greedily by squareness (the mean
+    /// |cos| of the quad's corners, plus small fold and aspect terms), then by augmenting
+    /// paths. Step 2 makes the few triangles left crawl toward each other by re-splitting the
+    /// pentagon each forms with a neighbouring quad, until two meet and merge. The result is
+    /// a valid quad mesh with the input's orientation and topology (same Euler
+    /// characteristic and border loops), written atomically.
+    ///
+    /// The input is validated first (duplicate vertices merged, degenerate, duplicate and
+    /// unused elements dropped, orientation fixed, non-manifold elements split; each repair
+    /// is reported on stderr). The report and the quality of the result (Table 1: % regular
+    /// vertices, max valence, homeometry) go to stdout.
+    ///
+    /// Examples:
+    ///   quadlod quadrangulate bunny.obj bunny_quads.obj
+    ///   quadlod quadrangulate scan.ply quads.ply --json
+    ///   quadlod quadrangulate bunny.obj paper.obj --augment-budget 0
+    #[command(verbatim_doc_comment)]
+    Quadrangulate(quadrangulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -96,6 +120,7 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => render::run(args, ctx.quiet),
         Some(Command::Convert(args)) => convert::run(&args, &ctx),
         Some(Command::Simplify(args)) => simplify::run(&args, &ctx),
+        Some(Command::Quadrangulate(args)) => quadrangulate::run(&args, &ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
