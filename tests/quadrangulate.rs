@@ -2,6 +2,7 @@
 //! for exactly n/2 quads, the mesh invariants, unchanged topology, vertex provenance and
 //! orientation.
 
+#[allow(dead_code)]
 pub mod shapes;
 
 use glam::DVec3;

@@ -81,7 +81,7 @@ impl<const N: usize> NGonMesh<N> {
         corners: Vec<u32>,
         twin: Vec<u32>,
     ) -> Result<Self, MeshError> {
-        if corners.len() % N != 0 {
+        if !corners.len().is_multiple_of(N) {
             return Err(MeshError::WrongArity {
                 face: (corners.len() / N) as u32,
                 arity: corners.len() % N,

@@ -58,7 +58,7 @@ pub(crate) const fn next3(h: u32) -> u32 {
 
 #[inline]
 pub(crate) const fn prev3(h: u32) -> u32 {
-    if h % 3 == 0 {
+    if h.is_multiple_of(3) {
         h + 2
     } else {
         h - 1

@@ -341,10 +341,10 @@ impl Mixed {
             }
             for h in self.halfedges(f) {
                 let t = self.twin(h);
-                if t != INVALID {
-                    if self.twin(t) != h || self.origin(t) != self.dest(h) || self.dest(t) != self.origin(h) {
-                        return Err(format!("bad twin at half-edge {h}"));
-                    }
+                if t != INVALID
+                    && (self.twin(t) != h || self.origin(t) != self.dest(h) || self.dest(t) != self.origin(h))
+                {
+                    return Err(format!("bad twin at half-edge {h}"));
                 }
                 let (a, b) = (self.origin(h), self.dest(h));
                 let key = (a.min(b), a.max(b));

@@ -1,5 +1,5 @@
-//! Triangle meshes generated in code for the quadrangulation tests and benchmark.
-#![allow(dead_code)]
+//! Triangle meshes generated in code for the quadrangulation tests and benchmark (which
+//! include this file with `#[allow(dead_code)]`: each uses only some shapes).
 
 use glam::DVec3;
 use quadlod::TriMesh;
