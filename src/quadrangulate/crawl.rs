@@ -11,32 +11,49 @@
 //!
 //! ## Degenerate cases
 //!
-//! - **`T` and `Q` share two edges.** Their common vertex has valence 2 and the "pentagon"
-//!   repeats a corner. The disk is then a triangle with that vertex inside, and the triangle
-//!   moves by rotating around it ([`Mixed::rotate`]); that is always valid.
-//! - **A split whose diagonal is already an edge** (it would join two vertices twice) is
-//!   never taken ([`Mixed::has_edge`]).
+//! - **`T` and `Q` share two edges.** Their common vertex has valence 2 (a doublet, which
+//!   step 1 makes next to any vertex of triangle valence 3 or 4) and the "pentagon" repeats
+//!   a corner. The disk is then a triangle with that vertex inside, and the triangle moves
+//!   by rotating around it ([`Mixed::rotate`]); that is always valid, and it reaches either
+//!   of the disk's two other outer edges, so it progresses like an ear.
+//! - **A split whose diagonal is already an edge** elsewhere would join two vertices twice;
+//!   it is never taken ([`Mixed::has_edge`], a walk around one corner). A proper pentagon
+//!   has five distinct corners, so no split repeats a vertex.
+//! - **`T` next to a triangle**: they merge at once, whether or not it is `t_i`. Two
+//!   triangles sharing an edge always have different apexes, except in a closed
+//!   two-triangle pillow, which is rejected before step 1.
 //! - **Border edges** have no face across; they are never crossed, and labels ignore them.
+//!   A path along the border is an ordinary path: the ears touching the border simply have
+//!   no label on that side.
 //!
 //! ## Termination
 //!
-//! Let `φ(T) = 1 + min label of the faces across T's edges`. `T`'s breadth-first parent
-//! `Q` has label `φ(T) - 1` and its own parent `R` label `φ(T) - 2`, across an edge `e` of
-//! `Q` not shared with `T`. The two ears of the pentagon that contain `e` both give
-//! `φ(T') <= φ(T) - 1`; we only take moves that decrease `φ`, and the rewritten faces lose
-//! their labels, so a crawl makes at most `label(t_j)` moves and ends next to `t_i` (label
-//! 0), where the two merge.
+//! Let `φ(T) = 1 + min label of the quads across T's edges`. A neighbour `Q` of label
+//! `φ(T) - 1` has a breadth-first parent `R` of label `φ(T) - 2` across an edge `e` of `Q`
+//! not shared with `T` (`R` is not `T`: its label is lower). The two ears of the pentagon
+//! that contain `e` (or, for a doublet disk, the rotation onto `e`) give `φ(T') <= φ(T) - 1`.
+//! Only moves that decrease `φ` are taken and the two rewritten faces lose their labels
+//! (faces of lower label are never rewritten, so the chains toward `t_i` stay intact);
+//! hence a crawl makes at most `label(t_j)` moves and ends next to `t_i` (label 0), where
+//! the two merge.
 //!
 //! The two ears containing `e = p_i p_{i+1}` need the diagonals `p_{i-1} p_{i+1}` and
 //! `p_i p_{i+2}`, whose endpoints interleave on the pentagon's boundary. Both can be edges
 //! already only if they avoid crossing each other outside the pentagon, which is impossible
-//! on a surface of genus 0 (the outside of a disk on a sphere is a disk, and two chords with
-//! interleaved ends of a disk cross). So on genus 0 some progressing move always exists and
-//! every crawl succeeds. On a surface with handles both diagonals can exist (short loops
-//! around a handle); then the quad is marked *forbidden* for the rest of `t_i`'s search and
-//! the breadth-first visit is redone around it. Each redo forbids one more face, so this
-//! terminates too; if `t_i` can reach no triangle at all, the crawl reports
-//! [`Blocked`] and the caller falls back (see [`crate::quadrangulate`]).
+//! on a surface of genus 0 (the outside of a disk on a sphere with holes lies in a disk,
+//! and two chords of a disk with interleaved ends cross). So on genus 0 some progressing
+//! move always exists and every crawl succeeds.
+//!
+//! On a surface with handles both diagonals can exist (loops of three edges around a
+//! handle). Then the quad is marked *forbidden* for the rest of `t_i`'s search and the
+//! breadth-first visit is redone around it; each redo forbids a face that was not forbidden
+//! (it was labelled), so redos are bounded by the face count. If `t_i` then reaches no
+//! triangle at all, one of the two triangles makes an *escape*: any valid move, chosen by a
+//! fixed-seed generator (deterministic), which changes the edges around it; the forbidden
+//! marks are cleared and the search starts again. Escapes are bounded by [`ESCAPE_LIMIT`]
+//! per run; when they run out the crawl reports [`Blocked`] and the caller falls back (see
+//! [`crate::quadrangulate`]). So every loop here ends: merges are bounded by the triangle
+//! count, moves within a crawl by the label, redos by the faces, escapes by the limit.
 
 use super::mixed::{Mixed, Pentagon};
 use super::score::squareness;
@@ -59,7 +76,8 @@ pub(crate) struct CrawlStats {
     pub escapes: usize,
 }
 
-/// At most this many escape moves per run; then the crawl reports [`Blocked`].
+/// At most this many escape moves per run; then the crawl reports [`Blocked`]. Needed at
+/// most twice per run in the stress search (`examples/quadrangulate_stress.rs`).
 pub(crate) const ESCAPE_LIMIT: usize = 4096;
 
 /// The crawl could not bring triangle `face` to any other triangle.

@@ -5,7 +5,7 @@
 //! merge). Every operation rewrites the faces of a small disk in place, reusing their slots,
 //! so face ids elsewhere stay valid. Each operation keeps the mesh an oriented manifold with
 //! distinct vertices per face and no two edges joining the same pair of vertices, as its
-//! precondition checks (see each function) guarantee; [`Mixed::check`] re-verifies all of
+//! precondition checks (see each function) guarantee; `Mixed::check` (tests only) re-verifies all of
 //! it in tests.
 
 use super::border::Tris;

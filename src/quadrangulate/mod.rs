@@ -18,39 +18,57 @@
 //!
 //! # The pipeline
 //!
-//! 0. **Border splits** ([`border`](self)): a connected component with an odd number of
-//!    triangles has a border (a closed one has `3F = 2E`); its longest border edge is cut
-//!    at its midpoint, which adds one triangle. The midpoint is the only kind of new vertex.
+//! 0. **Border splits** (`border.rs`): a connected component with an odd number of triangles
+//!    has a border (a closed one has `3F = 2E`); its longest border edge is cut at its
+//!    midpoint, which adds one triangle. The midpoint is the only kind of new vertex.
 //! 1. **Pairing** (`pairing.rs`): a greedy matching of the dual graph by the squareness of
-//!    the candidate quads (the score is defined in `score.rs`), then Edmonds augmenting
-//!    paths from each unpaired triangle, each search limited to
-//!    [`Options::augment_budget`] visited triangles. Paired triangles become quads by
-//!    dissolving their shared edge; no edge is created.
+//!    the candidate quads (defined in `score.rs`: the mean |cos| of the four corners plus a
+//!    fold term), then Edmonds augmenting paths from each unpaired triangle, each search
+//!    limited to [`Options::augment_budget`] visited triangles. Paired triangles become
+//!    quads by dissolving their shared edge; no edge is created. The paper's step 1 is the
+//!    greedy pass alone (`augment_budget: 0`); augmenting paths leave the crawl far less to
+//!    do (on the bunny 134 triangles instead of 1,876) and improve the isotropic meshes
+//!    most (moai 74.1 → 80.5% regular, homeometry std 0.226 → 0.198).
 //! 2. **Crawling** (`crawl.rs`): every triangle still unpaired walks toward the nearest
-//!    other one by re-splitting the pentagon it forms with a quad next to it, then the two
-//!    merge. This is the paper's step 2; the doc of `crawl.rs` lists the degenerate cases
-//!    and proves termination.
+//!    other one by re-splitting the pentagon it forms with a quad next to it (the split that
+//!    gets closest, ties by squareness), then the two merge. This is the paper's step 2;
+//!    `crawl.rs` lists the degenerate cases and proves termination.
 //!
 //! # Guarantees
 //!
-//! For every valid [`TriMesh`] (except one made only of closed two-triangle "pillows",
-//! which no quad can replace) the result has exactly `n / 2` quads after the border
-//! splits, passes [`QuadMesh::from_faces`], has the input's orientation, Euler
-//! characteristic and border loops (each border split adds one border edge to one loop), and
-//! keeps every input vertex with its index; the border midpoints come after them.
+//! For every valid [`TriMesh`] the result has exactly `n / 2` quads after the border splits,
+//! is a valid [`QuadMesh`] (distinct corners, manifold, no two edges joining the same two
+//! vertices; checked on output in O(n)), has the input's orientation, Euler characteristic,
+//! components and border loops (a border split adds one border edge to one loop), and keeps
+//! every input vertex with its index and position; the border midpoints come after them.
+//! The one exception is a closed component of two triangles sharing all three edges (a
+//! "pillow"), whose only quad would repeat a vertex: [`QuadrangulateError::ClosedPillow`].
 //!
-//! Termination is unconditional. Success is proven for closed meshes of any genus and for
-//! open meshes of genus 0: on a closed mesh the dual graph has a perfect matching
-//! (Petersen), so if the crawl ever gets stuck there the conversion is redone with
-//! unlimited augmenting paths, which find it; on genus 0 the crawl never gets stuck (see
-//! `crawl.rs`). For an open component with handles the same redo is tried, and
-//! [`QuadrangulateError::Stuck`] is returned if its crawl still cannot finish; no test
-//! mesh has needed the redo.
+//! Termination is unconditional: every loop is bounded (`crawl.rs`). Success is proven for
+//! closed meshes of any genus and for open meshes of genus 0. On genus 0 the crawl always
+//! has a progressing move. On a closed mesh of any genus the dual graph is cubic and
+//! bridgeless, so it has a perfect matching (Petersen): if the crawl ever gets stuck, the
+//! conversion is redone with unlimited augmenting paths, which find one. On an open surface
+//! with handles a stuck crawl first makes non-progressing "escape" moves; if those run out,
+//! the same redo is tried and [`QuadrangulateError::Stuck`] is returned only if it fails
+//! too. In 1.28 million conversions of coarse random tori (closed, and open patches of
+//! them, `examples/quadrangulate_stress.rs`) escapes were needed 24 times and the redo and
+//! the error never; `tests` keeps two of those meshes.
 //!
-//! # Cost
+//! # Quality and speed
 //!
-//! O(n) time and memory for the pairing (a counting sort and budget-limited searches);
-//! the crawl costs the area it searches, small because step 1 leaves few triangles.
+//! On the Stanford bunny (69,451 triangles, one split): 34,726 quads, 88.2% regular
+//! (interior valence 4), max valence 9, homeometry std 0.241 — the paper reports ~35K quads,
+//! 88%, 12 and 0.34; MeshLab's smart pairing gives 56.6%, 9 and 0.370 (and leaves no
+//! triangle on the bunny only). `tools/tri2quad_compare.py` prints the whole shared mesh set
+//! against MeshLab's pairing and one Catmull-Clark step.
+//!
+//! Time and memory are O(n) for the pairing (a counting sort on quantized scores and
+//! budget-limited searches) and the output check; the crawl costs the area it searches,
+//! which is small because step 1 leaves few triangles (and, adversarially, O(n) per pair:
+//! `tests` crawls one triangle across a 2,000-triangle strip). About 2,000 instructions per
+//! triangle: 2.1–3.0 million triangles per second of CPU time on one core of the shared
+//! build machine (`benches/quadrangulate.rs`, `examples/quadrangulate_profile.rs`).
 //! Deterministic: the same input gives the same output, bit for bit.
 
 mod border;

@@ -35,19 +35,6 @@ pub(crate) struct Matching {
     pub mate: Vec<u32>,
 }
 
-/// Squareness of the quad made by the two triangles of interior half-edge `h`, or
-/// `None` if they cannot pair.
-pub(crate) fn edge_score(tris: &Tris, h: u32) -> Option<f64> {
-    if !tris.can_pair(h) {
-        return None;
-    }
-    let t = tris.twin[h as usize];
-    // h = a→b in (a,b,c), its twin b→a in (b,a,d): the quad is (b, c, a, d), made of the
-    // triangles (b,c,a) and (a,d,b), so the dissolved diagonal a-b is its p0-p2
-    let q = [tris.corner[t as usize], tris.apex(h), tris.corner[h as usize], tris.apex(t)];
-    Some(squareness(&q.map(|v| tris.pos[v as usize])))
-}
-
 /// Greedy matching by squareness (pass 1). Returns the matching, the number of pairs, and
 /// each triangle's possible partners (see [`partners`]).
 pub(crate) fn greedy(tris: &Tris) -> (Matching, usize, Vec<[u32; 3]>) {
@@ -56,14 +43,20 @@ pub(crate) fn greedy(tris: &Tris) -> (Matching, usize, Vec<[u32; 3]>) {
     // (bucket, half-edge) for every pairable edge once (h < twin)
     let mut keyed: Vec<(u16, u32)> = Vec::with_capacity(tris.corner.len() / 2);
     for (t, ts) in nb.iter().enumerate() {
+        let c = &tris.corner[3 * t..3 * t + 3];
         for (j, &u) in ts.iter().enumerate() {
-            let h = 3 * t as u32 + j as u32;
-            if u == INVALID || tris.twin[h as usize] < h {
+            let h = 3 * t + j;
+            let o = tris.twin[h] as usize;
+            if u == INVALID || o < h {
                 continue;
             }
-            let s = edge_score(tris, h).unwrap_or(WORST);
-            let b = ((s / WORST) * (SCORE_BUCKETS - 1) as f64).round() as usize;
-            keyed.push((b.min(SCORE_BUCKETS - 1) as u16, h));
+            // h = a→b in (a,b,c), its twin b→a in (b,a,d): the quad is (b, c, a, d), made of
+            // the triangles (b,c,a) and (a,d,b), so the dissolved diagonal a-b is its p0-p2
+            let (a, b, apex) = (c[j], c[(j + 1) % 3], c[(j + 2) % 3]);
+            let d = tris.apex(o as u32);
+            let s = squareness(&[b, apex, a, d].map(|v| tris.pos[v as usize]));
+            let k = ((s / WORST) * (SCORE_BUCKETS - 1) as f64).round() as usize;
+            keyed.push((k.min(SCORE_BUCKETS - 1) as u16, h as u32));
         }
     }
     let mut start = vec![0u32; SCORE_BUCKETS + 1];

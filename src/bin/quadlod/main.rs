@@ -85,7 +85,7 @@ enum Command {
     /// Every input vertex is kept with its index; each connected component with an odd
     /// number of triangles gets its longest border edge split at the midpoint first (the only
     /// new vertices). Step 1 pairs triangles into quads: greedily by squareness (the mean
-    /// |cos| of the quad's corners, plus small fold and aspect terms), then by augmenting
+    /// |cos| of the quad's corners plus a term against folding across creases), then by augmenting
     /// paths. Step 2 makes the few triangles left crawl toward each other by re-splitting the
     /// pentagon each forms with a neighbouring quad, until two meet and merge. The result is
     /// a valid quad mesh with the input's orientation and topology (same Euler
