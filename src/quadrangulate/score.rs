@@ -56,7 +56,7 @@ pub(crate) fn squareness(p: &[DVec3; 4]) -> f64 {
         + e3.dot(e0).abs() * (i3 * i0);
     let fold = 0.5 * (1.0 - n1.dot(n2) / (m1 * m2).sqrt());
     let s = 0.25 * angle + FOLD_WEIGHT * fold;
-    if s >= 0.0 && s <= WORST {
+    if (0.0..=WORST).contains(&s) {
         s
     } else if s > WORST {
         WORST
