@@ -5,7 +5,7 @@
 //! merge). Every operation rewrites the faces of a small disk in place, reusing their slots,
 //! so face ids elsewhere stay valid. Each operation keeps the mesh an oriented manifold with
 //! distinct vertices per face and no two edges joining the same pair of vertices, as its
-//! precondition checks (see each function) guarantee; [`Mixed::check`] re-verifies all of
+//! precondition checks (see each function) guarantee; `Mixed::check` (tests only) re-verifies all of
 //! it in tests.
 
 use super::border::Tris;
@@ -341,10 +341,10 @@ impl Mixed {
             }
             for h in self.halfedges(f) {
                 let t = self.twin(h);
-                if t != INVALID {
-                    if self.twin(t) != h || self.origin(t) != self.dest(h) || self.dest(t) != self.origin(h) {
-                        return Err(format!("bad twin at half-edge {h}"));
-                    }
+                if t != INVALID
+                    && (self.twin(t) != h || self.origin(t) != self.dest(h) || self.dest(t) != self.origin(h))
+                {
+                    return Err(format!("bad twin at half-edge {h}"));
                 }
                 let (a, b) = (self.origin(h), self.dest(h));
                 let key = (a.min(b), a.max(b));
