@@ -176,6 +176,18 @@ pub enum ReadErrorKind {
         /// Bytes left in the file.
         left: u64,
     },
+    /// More vertices or face corners than this library indexes (`u32` indices).
+    #[error("{at}: {what} count {count} exceeds the limit {max}")]
+    ExceedsLimit {
+        /// Where.
+        at: Location,
+        /// "vertex" or "face corner".
+        what: &'static str,
+        /// The count.
+        count: u64,
+        /// The largest supported count.
+        max: u64,
+    },
     /// Data follows the last element the header declares.
     #[error("{at}: {bytes} bytes of data after the last declared element")]
     TrailingData {
@@ -259,6 +271,9 @@ pub enum WriteErrorKind {
         name: String,
     },
 }
+
+/// The largest vertex or corner count (indices are `u32`, and `u32::MAX` marks "none").
+pub(crate) const LIMIT: u64 = u32::MAX as u64 - 1;
 
 /// Truncates a found token for an error message.
 pub(crate) fn shown(bytes: &[u8]) -> String {

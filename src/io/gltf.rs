@@ -22,7 +22,7 @@
 //! here with checked arithmetic, the POSITION indices are checked before validation, and
 //! the crate parses and validates the JSON document.
 
-use super::error::{shown, Location, ReadErrorKind};
+use super::error::{shown, Location, ReadErrorKind, LIMIT};
 use crate::PolyMesh;
 use glam::{DMat4, DQuat, DVec3};
 use gltf::accessor::{DataType, Dimensions};
@@ -354,12 +354,11 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
         };
         let base = out.positions.len();
         if base + local.len() >= u32::MAX as usize {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::File,
                 what: "vertex",
                 count: (base + local.len()) as u64,
-                needed: 0,
-                left: 0,
+                max: LIMIT,
             });
         }
         for (k, p) in local.iter().enumerate() {
@@ -379,12 +378,11 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
             _ => n.saturating_sub(2),
         };
         if out.corners.len() + 3 * tri_count >= u32::MAX as usize {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::File,
                 what: "face corner",
                 count: (out.corners.len() + 3 * tri_count) as u64,
-                needed: 0,
-                left: 0,
+                max: LIMIT,
             });
         }
         out.corners.reserve(3 * tri_count);

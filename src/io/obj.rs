@@ -12,7 +12,7 @@
 //! Written: one `v` line per vertex, one `f` line per face, one `l` line per edge.
 //! Vertex scalars are not written (OBJ has no place for them).
 
-use super::error::{shown, Location, ReadErrorKind};
+use super::error::{shown, Location, ReadErrorKind, LIMIT};
 use super::text::{parse_f64, parse_i64, push_f32, push_f64, push_u64, Sink};
 use super::{Precision, WriteOptions};
 use crate::PolyMesh;
@@ -85,12 +85,11 @@ impl Reader {
             return Err(ReadErrorKind::NonFiniteCoordinate { at: Location::Line(line), vertex, value });
         }
         if vertex >= u64::from(u32::MAX) {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::Line(line),
                 what: "vertex",
                 count: vertex + 1,
-                needed: vertex + 1,
-                left: u64::from(u32::MAX) - 1,
+                max: LIMIT,
             });
         }
         self.mesh.positions.push(DVec3::from_array(c));
@@ -157,12 +156,11 @@ impl Reader {
         }
         let total = self.mesh.corners.len() as u64 + self.corner_buf.len() as u64;
         if total >= u64::from(u32::MAX) {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::Line(line),
                 what: "face corner",
                 count: total,
-                needed: total,
-                left: u64::from(u32::MAX) - 1,
+                max: LIMIT,
             });
         }
         self.mesh.corners.extend_from_slice(&self.corner_buf);

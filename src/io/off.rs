@@ -16,7 +16,7 @@
 //! Written: `OFF`, the counts (edge count 0, as most writers do), one vertex and one face
 //! per line. Vertex scalars and edges are not written.
 
-use super::error::{shown, Location, ReadErrorKind};
+use super::error::{shown, Location, ReadErrorKind, LIMIT};
 use super::text::{parse_f64, parse_i64, parse_u64, push_f32, push_f64, push_u64, Sink, Tokens};
 use super::{Precision, WriteOptions};
 use crate::PolyMesh;
@@ -86,12 +86,11 @@ pub(crate) fn read(data: &[u8]) -> Result<PolyMesh, ReadErrorKind> {
         });
     }
     if nv >= u64::from(u32::MAX) {
-        return Err(ReadErrorKind::TooLarge {
+        return Err(ReadErrorKind::ExceedsLimit {
             at: Location::Line(t.line()),
             what: "vertex",
             count: nv,
-            needed: nv,
-            left: u64::from(u32::MAX) - 1,
+            max: LIMIT,
         });
     }
     // Both counts are now bounded by the file size.
@@ -128,12 +127,11 @@ pub(crate) fn read(data: &[u8]) -> Result<PolyMesh, ReadErrorKind> {
             });
         }
         if mesh.corners.len() as u64 + n >= u64::from(u32::MAX) {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::Line(t.line()),
                 what: "face corner",
                 count: mesh.corners.len() as u64 + n,
-                needed: mesh.corners.len() as u64 + n,
-                left: u64::from(u32::MAX) - 1,
+                max: LIMIT,
             });
         }
         for _ in 0..n {

@@ -157,6 +157,31 @@ pub(crate) fn clean_faces(
     Ok(out)
 }
 
+/// Drops faces of zero area (or reports the first as an error with the repair off), naming
+/// their input faces. O(corners).
+pub(crate) fn drop_zero_area(
+    faces: Faces,
+    positions: &[DVec3],
+    opts: &RepairOptions,
+    report: &mut RepairReport,
+) -> Result<Faces, MeshError> {
+    let mut out = Faces::new();
+    let mut pts = Vec::new();
+    for f in 0..faces.len() {
+        pts.clear();
+        pts.extend(faces.face(f).iter().map(|&v| positions[v as usize]));
+        if is_zero_area(&pts) {
+            if !opts.drop_degenerate_faces {
+                return Err(MeshError::ZeroAreaFace { face: faces.origin[f] });
+            }
+            report.degenerate_faces.add(faces.origin[f]);
+        } else {
+            out.push(faces.face(f), faces.origin[f]);
+        }
+    }
+    Ok(out)
+}
+
 /// Drops every face whose vertex set equals that of an earlier face (the earliest is kept),
 /// or reports the first such face as an error with the repair off. O(n log n).
 pub(crate) fn drop_duplicates(

@@ -294,7 +294,18 @@ pub fn validate(mesh: &PolyMesh, options: &RepairOptions) -> Result<Validated, M
     }
     let all = |k: usize| (0..faces.len()).all(|f| faces.face(f).len() == k);
     let quads = all(4) && !options.triangulate_quads;
-    let faces = if quads || all(3) { faces } else { triangulate::triangulate(faces, &mesh.positions, &mut report) };
+    let faces = if quads || all(3) {
+        faces
+    } else {
+        // Triangles cut from a polygon can be slivers or coincide with another polygon's;
+        // the same rules apply to them, so the output never has such faces.
+        let tris = triangulate::triangulate(faces, &mesh.positions, &mut report);
+        let tris = clean::drop_zero_area(tris, &mesh.positions, options, &mut report)?;
+        clean::drop_duplicates(tris, options, &mut report)?
+    };
+    if faces.is_empty() {
+        return Err(MeshError::Empty { vertices: nv, faces: 0 });
+    }
     let n = if quads { 4 } else { 3 };
 
     let fixed = topology::orient_and_split(faces.corners, n, nv, &faces.origin, options, &mut report)?;

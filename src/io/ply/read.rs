@@ -1,7 +1,7 @@
 //! PLY bodies: one generic element reader over an ASCII or a binary value source.
 
 use super::{parse_header, Element, Encoding, Kind, Scalar};
-use crate::io::error::{shown, Location, ReadErrorKind};
+use crate::io::error::{shown, Location, ReadErrorKind, LIMIT};
 use crate::io::text::{parse_f32, parse_f64, parse_i64, Tokens};
 use crate::PolyMesh;
 use glam::DVec3;
@@ -234,12 +234,11 @@ fn read_vertices<V: Values>(src: &mut V, el: &Element, mesh: &mut PolyMesh) -> R
         Skip(Kind),
     }
     if el.count >= u64::from(u32::MAX) {
-        return Err(ReadErrorKind::TooLarge {
+        return Err(ReadErrorKind::ExceedsLimit {
             at: Location::Line(el.line),
             what: "vertex",
             count: el.count,
-            needed: el.count,
-            left: u64::from(u32::MAX) - 1,
+            max: LIMIT,
         });
     }
     let mut names = Vec::new();
@@ -369,12 +368,11 @@ fn read_faces<V: Values>(src: &mut V, el: &Element, nv: u64, mesh: &mut PolyMesh
             }
             let total = mesh.corners.len() as u64 + len;
             if total >= u64::from(u32::MAX) {
-                return Err(ReadErrorKind::TooLarge {
+                return Err(ReadErrorKind::ExceedsLimit {
                     at: src.at(),
                     what: "face corner",
                     count: total,
-                    needed: total,
-                    left: u64::from(u32::MAX) - 1,
+                    max: LIMIT,
                 });
             }
             for _ in 0..len {

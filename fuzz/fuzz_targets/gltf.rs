@@ -1,0 +1,8 @@
+#![no_main]
+//! Fuzzes the glTF/GLB reader (bytes starting with "glTF" are read as GLB, others as glTF
+//! JSON), validation and every writer (see `common.rs` for the properties).
+
+#[path = "common.rs"]
+mod common;
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| common::check(data, quadlod::io::Format::Glb));
