@@ -502,3 +502,32 @@ fn convert_writes_repairs_reports_and_refuses_bad_input() {
     assert!(err.contains("obj, ply or off"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn gltf_without_a_default_scene_reads_all_scenes_and_without_scenes_all_meshes() {
+    let text = std::fs::read_to_string(data("scene.gltf")).unwrap();
+    let doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let read_json = |v: &serde_json::Value| io::read_mesh_bytes(v.to_string().as_bytes(), Format::Gltf, "edited.gltf");
+    let full = read_json(&doc).unwrap();
+
+    let mut no_default = doc.clone();
+    no_default.as_object_mut().unwrap().remove("scene");
+    assert_eq!(read_json(&no_default).unwrap(), full, "scene 1 is empty, so all scenes = scene 0");
+
+    let mut no_scenes = no_default.clone();
+    no_scenes.as_object_mut().unwrap().remove("scenes");
+    let meshes = read_json(&no_scenes).unwrap();
+    assert_eq!((meshes.vertex_count(), meshes.face_count()), (7 + 4, 3 + 2), "each mesh once");
+    assert_eq!(meshes.positions[0].to_array(), [0.0, 0.0, 0.0], "untransformed");
+
+    // required extensions that leave the geometry alone are accepted
+    let mut unlit = doc.clone();
+    unlit["extensionsUsed"] = serde_json::json!(["KHR_materials_unlit", "KHR_mesh_quantization"]);
+    unlit["extensionsRequired"] = serde_json::json!(["KHR_materials_unlit", "KHR_mesh_quantization"]);
+    assert_eq!(read_json(&unlit).unwrap(), full);
+    let mut meshopt = doc;
+    meshopt["extensionsUsed"] = serde_json::json!(["EXT_meshopt_compression"]);
+    meshopt["extensionsRequired"] = serde_json::json!(["EXT_meshopt_compression"]);
+    let e = read_json(&meshopt).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::Unsupported { .. }), "{e}");
+}

@@ -184,7 +184,7 @@ def gltf_doc(buffer_uri=None, bin_len=None):
     doc = {
         "asset": {"version": "2.0", "generator": "quadlod tools/gen_io_fixtures.py"},
         "scene": 0,
-        "scenes": [{"nodes": [0, 3]}, {"nodes": []}],
+        "scenes": [{"nodes": [0, 3]}, {"name": "not the default scene"}],
         "nodes": nodes,
         "meshes": meshes,
         "accessors": acc,

@@ -409,8 +409,16 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
 /// Reads a glTF or GLB file; external buffers are resolved against `base` if given.
 pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErrorKind> {
     let (json, bin) = if data.starts_with(b"glTF") { split_glb(data)? } else { (data, None) };
-    let root: gltf::json::Root = gltf::json::deserialize::from_slice(json)
-        .map_err(|e| ReadErrorKind::Gltf { source: gltf::Error::Deserialize(e) })?;
+    let de = |e| ReadErrorKind::Gltf { source: gltf::Error::Deserialize(e) };
+    let mut value: gltf::json::Value = gltf::json::deserialize::from_slice(json).map_err(de)?;
+    // `scene.nodes` is optional in the specification but required by gltf-json: a scene
+    // without nodes is an empty scene.
+    if let Some(scenes) = value.get_mut("scenes").and_then(|s| s.as_array_mut()) {
+        for scene in scenes.iter_mut().filter_map(|s| s.as_object_mut()) {
+            scene.entry("nodes").or_insert_with(|| gltf::json::Value::Array(Vec::new()));
+        }
+    }
+    let root: gltf::json::Root = gltf::json::deserialize::from_value(value).map_err(de)?;
     // The crate's validator indexes accessors[POSITION] before checking the index.
     for (mi, mesh) in root.meshes.iter().enumerate() {
         for prim in &mesh.primitives {

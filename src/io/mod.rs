@@ -115,6 +115,10 @@ pub enum PlyEncoding {
 }
 
 /// Precision of written coordinates and vertex scalars.
+///
+/// ASCII PLY always gets the shortest text that parses back to the same `f64`, also in
+/// `float` columns: readers that round to the declared `float` and readers that parse every
+/// number as a double then get the same value.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 #[non_exhaustive]
 pub enum Precision {
@@ -123,8 +127,9 @@ pub enum Precision {
     /// The default: a read-write-read round trip gives the same values bit for bit.
     #[default]
     Auto,
-    /// Round to `f32`: PLY `float`, and OBJ/OFF text that parses back to the same `f32`.
-    /// Lossy once; rewriting the result is then exact.
+    /// Round to `f32`: PLY `float`, and OBJ/OFF text that parses back to the same `f32`
+    /// (shorter files; a reader that parses that text as `f64` gets the decimal, not the
+    /// `f32`). Lossy once; rewriting the result is then exact.
     F32,
     /// PLY `double`, and OBJ/OFF text that parses back to the same `f64`.
     F64,

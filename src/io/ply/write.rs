@@ -1,6 +1,6 @@
 //! PLY writer (ASCII or binary little-endian).
 
-use crate::io::text::{push_f32, push_f64, push_u64, Sink};
+use crate::io::text::{push_f64, push_u64, Sink};
 use crate::io::{PlyEncoding, Precision, WriteOptions};
 use crate::PolyMesh;
 use std::io::{self, Write};
@@ -69,11 +69,10 @@ pub(crate) fn write(mesh: &PolyMesh, w: &mut dyn Write, opts: &WriteOptions) -> 
             if !first {
                 buf.push(b' ');
             }
-            if f32 {
-                push_f32(buf, x as f32);
-            } else {
-                push_f64(buf, x);
-            }
+            // Text of the (rounded) value that parses back exactly both as f64 and, rounded
+            // to the declared type, as f32: readers that ignore the declared `float` type
+            // (and parse every number as a double) still get the value written.
+            push_f64(buf, if f32 { f64::from(x as f32) } else { x });
         }
     };
     // Indices fit the declared type: check_writable bounds them by the vertex count.
