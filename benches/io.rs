@@ -74,6 +74,26 @@ fn bench(c: &mut Criterion) {
     }
     val.finish();
 
+    // The half-edge constructor alone, on validate's output: the share of validate spent
+    // re-checking invariants in `NGonMesh::from_corners`.
+    let mut build = c.benchmark_group("from_corners");
+    build.sample_size(20);
+    for (name, bytes, format) in &inputs {
+        let m = io::read_mesh_bytes(bytes, *format, "bench").unwrap();
+        let poly = validate(&m, &RepairOptions::default()).unwrap().mesh.to_poly();
+        build.throughput(Throughput::Elements(poly.corners.len() as u64));
+        build.bench_function(BenchmarkId::from_parameter(name), |b| {
+            b.iter(|| {
+                if poly.all_faces_have_arity(4) {
+                    quadlod::QuadMesh::from_corners(poly.positions.clone(), poly.corners.clone()).map(|_| ()).unwrap()
+                } else {
+                    quadlod::TriMesh::from_corners(poly.positions.clone(), poly.corners.clone()).map(|_| ()).unwrap()
+                }
+            })
+        });
+    }
+    build.finish();
+
     let mut write = c.benchmark_group("write");
     let m = io::read_mesh_bytes(&inputs[0].1, inputs[0].2, "bench").unwrap();
     for (format, opts, label) in [

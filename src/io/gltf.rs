@@ -5,8 +5,10 @@
 //! is marked default, or of every mesh once, untransformed, if there are no scenes. Node
 //! transforms are applied in `f64`; a transform with negative determinant reverses the
 //! winding, as the glTF specification says, so orientation is kept. Each primitive instance
-//! brings its own vertices: nothing is merged (see [`crate::validate`] for welding).
+//! brings its own vertices: nothing is merged (see [`crate::validate()`] for welding).
 //! Positions may be `FLOAT` or, with `KHR_mesh_quantization`, (normalized) integers.
+//! Instancing is bounded: the corners read may not exceed 64 per byte of buffer data (at
+//! least 2^20), so a small document cannot expand into gigabytes.
 //!
 //! Not supported (errors): sparse accessors and accessors without a buffer view,
 //! required extensions that change geometry storage (Draco, meshopt compression: any
@@ -32,6 +34,13 @@ use std::path::Path;
 /// GLB chunk types.
 const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// Node instancing may repeat a mesh, but the triangles read may not exceed this many corners
+/// per stored buffer byte (a 1 MB file may expand to 64M corners): a few kilobytes of JSON
+/// must not make the reader allocate gigabytes.
+const MAX_INSTANCING: u64 = 64;
+/// The corner limit for tiny files.
+const MIN_CORNER_LIMIT: u64 = 1 << 20;
 
 /// Required extensions that do not change how positions and indices are stored.
 fn harmless_extension(name: &str) -> bool {
@@ -339,7 +348,13 @@ fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
 }
 
 /// Appends one mesh instance, transformed by `m`.
-fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<u8>]) -> Result<(), ReadErrorKind> {
+fn add_mesh(
+    out: &mut PolyMesh,
+    mesh: &gltf::Mesh<'_>,
+    m: DMat4,
+    buffers: &[Vec<u8>],
+    max_corners: u64,
+) -> Result<(), ReadErrorKind> {
     let flip = m.determinant() < 0.0;
     for prim in mesh.primitives() {
         let mode = prim.mode();
@@ -347,6 +362,17 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
             continue;
         }
         let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else { continue };
+        // Instancing multiplies stored geometry; bound the product before decoding it.
+        let stored = prim.indices().map_or(pos_acc.count(), |a| a.count()) as u64;
+        let total = out.corners.len() as u64 + stored;
+        if total > max_corners {
+            return Err(ReadErrorKind::ExceedsLimit {
+                at: Location::File,
+                what: "instanced face corner",
+                count: total,
+                max: max_corners,
+            });
+        }
         let local = read_positions(&pos_acc, buffers)?;
         let indices = match prim.indices() {
             Some(acc) => read_indices(&acc, buffers, local.len())?,
@@ -448,6 +474,8 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
     root.extensions_required.clear();
     let doc = gltf::Document::from_json(root).map_err(|source| ReadErrorKind::Gltf { source })?;
     let buffers = load_buffers(&doc, bin, base)?;
+    let stored: u64 = buffers.iter().map(|b| b.len() as u64).sum();
+    let max_corners = stored.saturating_mul(MAX_INSTANCING).clamp(MIN_CORNER_LIMIT, LIMIT);
     let mut out = PolyMesh::new();
     let scenes: Vec<gltf::Scene<'_>> = match doc.default_scene() {
         Some(s) => vec![s],
@@ -455,7 +483,7 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
     };
     if scenes.is_empty() {
         for mesh in doc.meshes() {
-            add_mesh(&mut out, &mesh, DMat4::IDENTITY, &buffers)?;
+            add_mesh(&mut out, &mesh, DMat4::IDENTITY, &buffers, max_corners)?;
         }
         return Ok(out);
     }
@@ -474,7 +502,7 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
             }
             let m = parent * node_matrix(&node);
             if let Some(mesh) = node.mesh() {
-                add_mesh(&mut out, &mesh, m, &buffers)?;
+                add_mesh(&mut out, &mesh, m, &buffers, max_corners)?;
             }
             let children: Vec<_> = node.children().collect();
             stack.extend(children.into_iter().rev().map(|c| (c, m)));

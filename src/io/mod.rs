@@ -1,7 +1,7 @@
 //! Reading and writing mesh files: OBJ, PLY and OFF (read and write), glTF/GLB (read).
 //!
 //! Every reader returns a [`PolyMesh`] exactly as stored: polygons keep their arity, vertices
-//! are neither welded nor reordered, and nothing is repaired (that is [`crate::validate`]'s
+//! are neither welded nor reordered, and nothing is repaired (that is [`crate::validate()`]'s
 //! job). Every reader takes untrusted bytes: a bad file gives a [`ReadError`] naming the file
 //! and the line (text) or byte offset (binary), never a panic, and no count from a header is
 //! used to allocate before it has been checked against the bytes left. NaN and infinite

@@ -1,5 +1,5 @@
 //! Mesh types: [`PolyMesh`] as read, and the checked [`TriMesh`] / [`QuadMesh`] with
-//! half-edge adjacency; input validation and repairs live in [`validate`](crate::validate).
+//! half-edge adjacency; input validation and repairs live in [`validate`](mod@crate::validate).
 
 mod error;
 pub(crate) mod halfedge;

@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 ///
 /// Faces are stored compactly (CSR): the corners of face `f` are
 /// `corners[starts[f] as usize..starts[f + 1] as usize]`. Nothing is triangulated, welded
-/// or reordered. Use [`crate::validate`] to turn it into a checked [`crate::TriMesh`] or
+/// or reordered. Use [`crate::validate()`] to turn it into a checked [`crate::TriMesh`] or
 /// [`crate::QuadMesh`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PolyMesh {
