@@ -20,6 +20,12 @@
 
 pub mod io;
 pub mod mesh;
+pub mod metrics;
+pub mod oplog;
+pub mod quadrangulate;
+pub mod render;
+pub mod simplify;
+pub mod surface;
 pub mod validate;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};

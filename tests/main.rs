@@ -1,4 +1,9 @@
-//! The one integration-test binary (one link of the crate instead of one per file).
+//! The single integration-test binary (one module per area; one binary links the crate once).
 
+mod common;
 mod io;
+mod metrics;
+mod quadrangulate;
+mod render;
+mod simplify;
 mod validate;

@@ -4,7 +4,12 @@
 
 mod convert;
 mod load;
+mod output;
 mod progress;
+mod render;
+mod simplify;
+mod stats;
+mod stub_io;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -26,6 +31,34 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Draw meshes to a PNG picture (several meshes: a labelled sheet, by default with one shared camera).
+    Render(render::RenderArgs),
+    /// Table 1 metrics of a mesh (quads, valence, regularity, homeometry, topology), and with
+    /// --reference its Hausdorff distance to the original.
+    ///
+    /// Works on any polygon mesh as read (triangles, quads, mixed, even non-manifold);
+    /// nothing is repaired first. The table starts with the columns of the paper's Table 1:
+    /// #quads, max valence, % regular vertices (interior vertices of valence 4), homeometry
+    /// min / max / standard deviation (the paper's "variance" column behaves as a standard
+    /// deviation; the population variance is printed too) and the Hausdorff mean and max in
+    /// 1e-3 of the reference's bounding-box diagonal (Table 1's "Dist" behaves as the mean).
+    /// Then counts, valences, homeometry per set, quad angles, topology, degenerate
+    /// elements and the comparison with the reference.
+    ///
+    /// Definitions: edges are unique undirected vertex pairs; mu = sqrt(area / #faces), a
+    /// quad's area is the average of its two diagonal splits; homeometry pools every edge /
+    /// mu and both diagonals of every quad / (sqrt2 mu). "% regular, all" also counts border
+    /// vertices of valence 3, and of valence 2 (grid corners) unless "strict". For distances
+    /// quads are split on the shorter diagonal and both meshes are sampled at every vertex,
+    /// along every edge and at >= 10 points per triangle. The quadlod::metrics docs define
+    /// every number.
+    ///
+    /// Examples:
+    ///   quadlod stats out.obj
+    ///   quadlod stats out.obj --reference bunny.obj
+    ///   quadlod stats out.obj -r bunny.obj --json > stats.json
+    #[command(verbatim_doc_comment)]
+    Stats(stats::StatsArgs),
     /// Convert a mesh to OBJ, PLY or OFF, validating and repairing it on the way.
     ///
     /// Reads OBJ, PLY, OFF, glTF or GLB; merges duplicate vertices, drops degenerate,
@@ -33,6 +66,18 @@ enum Command {
     /// (each repair is reported on stderr), and writes the result atomically. Pure quad
     /// meshes stay quads; mixed polygons are triangulated.
     Convert(convert::Args),
+    /// Simplify a quad mesh (or a triangle mesh, converted to quads first) to a quad count.
+    ///
+    /// The paper's method (Tarini et al. 2010): the shortest edge or diagonal is collapsed
+    /// first, profitable edge and vertex rotations in between, doublets removed as they
+    /// appear, and tangent-space smoothing that keeps every vertex on the original surface.
+    /// Border vertices slide along the border; sharp border corners stay.
+    ///
+    /// Examples:
+    ///   quadlod simplify bunny.obj --quads 5000 -o bunny5k.obj
+    ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
+    #[command(verbatim_doc_comment)]
+    Simplify(simplify::Args),
 }
 
 fn main() -> ExitCode {
@@ -43,11 +88,14 @@ fn main() -> ExitCode {
     }
     let ctx = progress::Ctx { quiet: cli.quiet };
     let result: anyhow::Result<()> = match cli.command {
+        Some(Command::Stats(args)) => stats::run(&ctx, &args),
         None => {
             let _ = &ctx;
             Ok(())
         }
+        Some(Command::Render(args)) => render::run(args, ctx.quiet),
         Some(Command::Convert(args)) => convert::run(&args, &ctx),
+        Some(Command::Simplify(args)) => simplify::run(&args, &ctx),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
