@@ -335,10 +335,12 @@ pub fn validate(mesh: &PolyMesh, options: &RepairOptions) -> Result<Validated, M
     let positions: Vec<DVec3> = vertex_origin.iter().map(|&v| mesh.positions[v as usize]).collect();
 
     let remap = |e: MeshError| remap_error(e, &faces.origin, &vertex_origin);
+    // Renaming vertices keeps the twins; the constructor verifies them (and every other
+    // invariant) in O(n) instead of rebuilding the adjacency.
     let out = if quads {
-        ValidMesh::Quad(QuadMesh::from_corners(positions, corners).map_err(remap)?)
+        ValidMesh::Quad(QuadMesh::from_corners_and_twins(positions, corners, fixed.twin).map_err(remap)?)
     } else {
-        ValidMesh::Tri(TriMesh::from_corners(positions, corners).map_err(remap)?)
+        ValidMesh::Tri(TriMesh::from_corners_and_twins(positions, corners, fixed.twin).map_err(remap)?)
     };
 
     let mut edges = Vec::with_capacity(mesh.edges.len());

@@ -27,6 +27,8 @@ use crate::MeshError;
 pub(crate) struct Fixed {
     pub(crate) corners: Vec<u32>,
     pub(crate) copy_origin: Vec<u32>,
+    /// The twin of each half-edge of `corners` (`INVALID` on the border).
+    pub(crate) twin: Vec<u32>,
 }
 
 /// Two faces linked across the edge `a`-`b`.
@@ -98,6 +100,7 @@ pub(crate) fn orient_and_split(
 
     // 2. orientation
     let same_dir = |c: &[u32], h: u32, t: u32| c[h as usize] == c[t as usize];
+    let mut reversed = vec![false; nf];
     if !opts.fix_orientation {
         for &(_, h) in &keyed {
             let t = twin[h as usize];
@@ -148,6 +151,7 @@ pub(crate) fn orient_and_split(
         for f in 0..nf {
             if flip[f] == 1 {
                 corners[f * n + 1..f * n + n].reverse();
+                reversed[f] = true;
                 report.flipped_faces.add(face_origin[f]);
             }
         }
@@ -205,5 +209,40 @@ pub(crate) fn orient_and_split(
     if nv + copy_origin.len() >= INVALID as usize {
         return Err(MeshError::TooLarge { what: "vertex", count: nv + copy_origin.len(), max: INVALID as usize - 1 });
     }
-    Ok(Fixed { corners, copy_origin })
+
+    // 4. Final twins, without another sort: the final edges refine the groups of step 1
+    // (split vertices only rename), so linked pairs stay twins and only the half-edges of a
+    // cut edge need regrouping by their new endpoints. Reversing face f = (v0 v1 .. vk-1)
+    // into (v0 vk-1 .. v1) turns its half-edge i into half-edge n-1-i.
+    let moved = |h: u32| {
+        let (f, i) = (h as usize / n, h as usize % n);
+        (if reversed[f] { f * n + n - 1 - i } else { h as usize }) as u32
+    };
+    let mut final_twin = vec![INVALID; corners.len()];
+    let mut cut = Vec::new();
+    for group in keyed.chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, h), (_, t)] = *group {
+            let (h, t) = (moved(h), moved(t));
+            final_twin[h as usize] = t;
+            final_twin[t as usize] = h;
+        } else if group.len() > 2 {
+            cut.clear();
+            cut.extend(group.iter().map(|&(_, h)| {
+                let h = moved(h);
+                let (a, b) = (corners[h as usize], corners[next(h as usize)]);
+                ((a.min(b), a.max(b)), h)
+            }));
+            cut.sort_unstable();
+            for pair in cut.chunk_by(|x, y| x.0 == y.0) {
+                // two faces of one fan on both ends: opposite directions (module docs)
+                if let [(_, h), (_, t)] = *pair {
+                    if corners[h as usize] != corners[t as usize] {
+                        final_twin[h as usize] = t;
+                        final_twin[t as usize] = h;
+                    }
+                }
+            }
+        }
+    }
+    Ok(Fixed { corners, copy_origin, twin: final_twin })
 }
