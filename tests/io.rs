@@ -24,7 +24,6 @@ fn read_kind(e: &ReadErrorKind) -> &'static str {
         ReadErrorKind::UnexpectedEof { .. } => "UnexpectedEof",
         ReadErrorKind::BadNumber { .. } => "BadNumber",
         ReadErrorKind::IndexOutOfRange { .. } => "IndexOutOfRange",
-        ReadErrorKind::CountMismatch { .. } => "CountMismatch",
         ReadErrorKind::NonFiniteCoordinate { .. } => "NonFiniteCoordinate",
         ReadErrorKind::NonFiniteProperty { .. } => "NonFiniteProperty",
         ReadErrorKind::Unsupported { .. } => "Unsupported",

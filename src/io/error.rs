@@ -117,18 +117,6 @@ pub enum ReadErrorKind {
         /// Number of vertices available to it.
         vertex_count: u64,
     },
-    /// A count in the header disagrees with the data.
-    #[error("{at}: {what}: header declares {declared}, found {found}")]
-    CountMismatch {
-        /// Where.
-        at: Location,
-        /// What was counted.
-        what: &'static str,
-        /// The declared count.
-        declared: u64,
-        /// The count found (a lower bound when there is more data than declared).
-        found: u64,
-    },
     /// A vertex coordinate is NaN or infinite.
     #[error("{at}: vertex {vertex} has a non-finite coordinate ({value})")]
     NonFiniteCoordinate {
@@ -188,7 +176,9 @@ pub enum ReadErrorKind {
         /// The largest supported count.
         max: u64,
     },
-    /// Data follows the last element the header declares.
+    /// Data follows the last element the header declares (the header's counts are too
+    /// small; counts that are too large give [`ReadErrorKind::TooLarge`] or
+    /// [`ReadErrorKind::UnexpectedEof`]).
     #[error("{at}: {bytes} bytes of data after the last declared element")]
     TrailingData {
         /// Where the extra data starts.
