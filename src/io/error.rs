@@ -117,18 +117,6 @@ pub enum ReadErrorKind {
         /// Number of vertices available to it.
         vertex_count: u64,
     },
-    /// A count in the header disagrees with the data.
-    #[error("{at}: {what}: header declares {declared}, found {found}")]
-    CountMismatch {
-        /// Where.
-        at: Location,
-        /// What was counted.
-        what: &'static str,
-        /// The declared count.
-        declared: u64,
-        /// The count found (a lower bound when there is more data than declared).
-        found: u64,
-    },
     /// A vertex coordinate is NaN or infinite.
     #[error("{at}: vertex {vertex} has a non-finite coordinate ({value})")]
     NonFiniteCoordinate {
@@ -176,7 +164,21 @@ pub enum ReadErrorKind {
         /// Bytes left in the file.
         left: u64,
     },
-    /// Data follows the last element the header declares.
+    /// More vertices or face corners than this library indexes (`u32` indices).
+    #[error("{at}: {what} count {count} exceeds the limit {max}")]
+    ExceedsLimit {
+        /// Where.
+        at: Location,
+        /// "vertex" or "face corner".
+        what: &'static str,
+        /// The count.
+        count: u64,
+        /// The largest supported count.
+        max: u64,
+    },
+    /// Data follows the last element the header declares (the header's counts are too
+    /// small; counts that are too large give [`ReadErrorKind::TooLarge`] or
+    /// [`ReadErrorKind::UnexpectedEof`]).
     #[error("{at}: {bytes} bytes of data after the last declared element")]
     TrailingData {
         /// Where the extra data starts.
@@ -259,6 +261,9 @@ pub enum WriteErrorKind {
         name: String,
     },
 }
+
+/// The largest vertex or corner count (indices are `u32`, and `u32::MAX` marks "none").
+pub(crate) const LIMIT: u64 = u32::MAX as u64 - 1;
 
 /// Truncates a found token for an error message.
 pub(crate) fn shown(bytes: &[u8]) -> String {

@@ -5,8 +5,10 @@
 //! is marked default, or of every mesh once, untransformed, if there are no scenes. Node
 //! transforms are applied in `f64`; a transform with negative determinant reverses the
 //! winding, as the glTF specification says, so orientation is kept. Each primitive instance
-//! brings its own vertices: nothing is merged (see [`crate::validate`] for welding).
+//! brings its own vertices: nothing is merged (see [`crate::validate()`] for welding).
 //! Positions may be `FLOAT` or, with `KHR_mesh_quantization`, (normalized) integers.
+//! Instancing is bounded: the corners read may not exceed 64 per byte of buffer data (at
+//! least 2^20), so a small document cannot expand into gigabytes.
 //!
 //! Not supported (errors): sparse accessors and accessors without a buffer view,
 //! required extensions that change geometry storage (Draco, meshopt compression: any
@@ -22,7 +24,7 @@
 //! here with checked arithmetic, the POSITION indices are checked before validation, and
 //! the crate parses and validates the JSON document.
 
-use super::error::{shown, Location, ReadErrorKind};
+use super::error::{shown, Location, ReadErrorKind, LIMIT};
 use crate::PolyMesh;
 use glam::{DMat4, DQuat, DVec3};
 use gltf::accessor::{DataType, Dimensions};
@@ -32,6 +34,13 @@ use std::path::Path;
 /// GLB chunk types.
 const CHUNK_JSON: u32 = 0x4E4F_534A;
 const CHUNK_BIN: u32 = 0x004E_4942;
+
+/// Node instancing may repeat a mesh, but the triangles read may not exceed this many corners
+/// per stored buffer byte (a 1 MB file may expand to 64M corners): a few kilobytes of JSON
+/// must not make the reader allocate gigabytes.
+const MAX_INSTANCING: u64 = 64;
+/// The corner limit for tiny files.
+const MIN_CORNER_LIMIT: u64 = 1 << 20;
 
 /// Required extensions that do not change how positions and indices are stored.
 fn harmless_extension(name: &str) -> bool {
@@ -339,7 +348,13 @@ fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
 }
 
 /// Appends one mesh instance, transformed by `m`.
-fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<u8>]) -> Result<(), ReadErrorKind> {
+fn add_mesh(
+    out: &mut PolyMesh,
+    mesh: &gltf::Mesh<'_>,
+    m: DMat4,
+    buffers: &[Vec<u8>],
+    max_corners: u64,
+) -> Result<(), ReadErrorKind> {
     let flip = m.determinant() < 0.0;
     for prim in mesh.primitives() {
         let mode = prim.mode();
@@ -347,6 +362,17 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
             continue;
         }
         let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else { continue };
+        // Instancing multiplies stored geometry; bound the product before decoding it.
+        let stored = prim.indices().map_or(pos_acc.count(), |a| a.count()) as u64;
+        let total = out.corners.len() as u64 + stored;
+        if total > max_corners {
+            return Err(ReadErrorKind::ExceedsLimit {
+                at: Location::File,
+                what: "instanced face corner",
+                count: total,
+                max: max_corners,
+            });
+        }
         let local = read_positions(&pos_acc, buffers)?;
         let indices = match prim.indices() {
             Some(acc) => read_indices(&acc, buffers, local.len())?,
@@ -354,12 +380,11 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
         };
         let base = out.positions.len();
         if base + local.len() >= u32::MAX as usize {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::File,
                 what: "vertex",
                 count: (base + local.len()) as u64,
-                needed: 0,
-                left: 0,
+                max: LIMIT,
             });
         }
         for (k, p) in local.iter().enumerate() {
@@ -379,12 +404,11 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
             _ => n.saturating_sub(2),
         };
         if out.corners.len() + 3 * tri_count >= u32::MAX as usize {
-            return Err(ReadErrorKind::TooLarge {
+            return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::File,
                 what: "face corner",
                 count: (out.corners.len() + 3 * tri_count) as u64,
-                needed: 0,
-                left: 0,
+                max: LIMIT,
             });
         }
         out.corners.reserve(3 * tri_count);
@@ -411,8 +435,16 @@ fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, buffers: &[Vec<
 /// Reads a glTF or GLB file; external buffers are resolved against `base` if given.
 pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErrorKind> {
     let (json, bin) = if data.starts_with(b"glTF") { split_glb(data)? } else { (data, None) };
-    let root: gltf::json::Root = gltf::json::deserialize::from_slice(json)
-        .map_err(|e| ReadErrorKind::Gltf { source: gltf::Error::Deserialize(e) })?;
+    let de = |e| ReadErrorKind::Gltf { source: gltf::Error::Deserialize(e) };
+    let mut value: gltf::json::Value = gltf::json::deserialize::from_slice(json).map_err(de)?;
+    // `scene.nodes` is optional in the specification but required by gltf-json: a scene
+    // without nodes is an empty scene.
+    if let Some(scenes) = value.get_mut("scenes").and_then(|s| s.as_array_mut()) {
+        for scene in scenes.iter_mut().filter_map(|s| s.as_object_mut()) {
+            scene.entry("nodes").or_insert_with(|| gltf::json::Value::Array(Vec::new()));
+        }
+    }
+    let root: gltf::json::Root = gltf::json::deserialize::from_value(value).map_err(de)?;
     // The crate's validator indexes accessors[POSITION] before checking the index.
     for (mi, mesh) in root.meshes.iter().enumerate() {
         for prim in &mesh.primitives {
@@ -442,6 +474,8 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
     root.extensions_required.clear();
     let doc = gltf::Document::from_json(root).map_err(|source| ReadErrorKind::Gltf { source })?;
     let buffers = load_buffers(&doc, bin, base)?;
+    let stored: u64 = buffers.iter().map(|b| b.len() as u64).sum();
+    let max_corners = stored.saturating_mul(MAX_INSTANCING).clamp(MIN_CORNER_LIMIT, LIMIT);
     let mut out = PolyMesh::new();
     let scenes: Vec<gltf::Scene<'_>> = match doc.default_scene() {
         Some(s) => vec![s],
@@ -449,7 +483,7 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
     };
     if scenes.is_empty() {
         for mesh in doc.meshes() {
-            add_mesh(&mut out, &mesh, DMat4::IDENTITY, &buffers)?;
+            add_mesh(&mut out, &mesh, DMat4::IDENTITY, &buffers, max_corners)?;
         }
         return Ok(out);
     }
@@ -468,7 +502,7 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
             }
             let m = parent * node_matrix(&node);
             if let Some(mesh) = node.mesh() {
-                add_mesh(&mut out, &mesh, m, &buffers)?;
+                add_mesh(&mut out, &mesh, m, &buffers, max_corners)?;
             }
             let children: Vec<_> = node.children().collect();
             stack.extend(children.into_iter().rev().map(|c| (c, m)));
