@@ -88,7 +88,7 @@ impl Image {
     /// [`RenderError::Write`] if the file cannot be created, written or renamed.
     pub fn write_png(&self, path: impl AsRef<Path>) -> Result<(), RenderError> {
         let path = path.as_ref();
-        write_atomic(path, |w| self.write_png_to(w))
+        crate::io::write_atomic(path, |w| self.write_png_to(w))
             .map_err(|source| RenderError::Write { path: path.to_path_buf(), source })
     }
 
@@ -120,35 +120,6 @@ impl Image {
     }
 }
 
-/// Temp file + rename in the target's directory.
-///
-/// A stand-in with the shape of the planned `quadlod::io::write_atomic`; to be replaced by it
-/// once the io module lands.
-fn write_atomic(path: &Path, write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> std::io::Result<()> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let name = path.file_name().ok_or_else(|| std::io::Error::other("path has no file name"))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = dir.join(tmp_name);
-    let result = (|| {
-        let file = std::fs::File::create(&tmp)?;
-        let mut buf = std::io::BufWriter::new(file);
-        write(&mut buf)?;
-        let file = buf.into_inner().map_err(|e| e.into_error())?;
-        file.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        // Best effort: the temporary file is garbage either way, and the original error is
-        // the one worth reporting.
-        std::fs::remove_file(&tmp).ok();
-    }
-    result
-}
 
 #[cfg(test)]
 mod tests {

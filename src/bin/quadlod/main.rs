@@ -3,6 +3,7 @@
 //! Exit codes: 0 success, 1 bad input or failed run, 2 usage error. A broken pipe exits 0.
 
 mod convert;
+mod demo;
 mod guides;
 mod load;
 mod output;
@@ -11,7 +12,6 @@ mod quadrangulate;
 mod render;
 mod simplify;
 mod stats;
-mod stub_io;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -80,6 +80,10 @@ enum Command {
     ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
     #[command(verbatim_doc_comment)]
     Simplify(simplify::Args),
+    /// The main job on the embedded default mesh (Keenan Crane's Spot, public domain):
+    /// simplify it to several levels, print their Table 1 metrics and write them, with a
+    /// picture, to --out. This is also what `quadlod` without a subcommand does.
+    Demo(demo::Args),
     /// Convert a triangle mesh into a pure quad mesh with exactly half as many faces
     /// (paper Sec. 6, "no complexity increase").
     ///
@@ -115,12 +119,13 @@ fn main() -> ExitCode {
     let result: anyhow::Result<()> = match cli.command {
         Some(Command::Stats(args)) => stats::run(&ctx, &args),
         None => {
-            let _ = &ctx;
-            Ok(())
+            eprintln!("(no subcommand: running `quadlod demo`; see `quadlod --help` for the others)");
+            demo::run(&demo::Args::default_out(), &ctx)
         }
         Some(Command::Render(args)) => render::run(args, ctx.quiet),
         Some(Command::Convert(args)) => convert::run(&args, &ctx),
         Some(Command::Simplify(args)) => simplify::run(&args, &ctx),
+        Some(Command::Demo(args)) => demo::run(&args, &ctx),
         Some(Command::Quadrangulate(args)) => quadrangulate::run(&args, &ctx),
     };
     match result {

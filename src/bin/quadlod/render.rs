@@ -1,7 +1,6 @@
 //! `quadlod render`: PNG pictures of meshes.
 
-// TEMPORARY: switch to `quadlod::io::read_mesh` when the io branch lands.
-use crate::stub_io::read_mesh;
+use quadlod::io::read_mesh;
 
 use anyhow::{Context, Result};
 use quadlod::render::{render, render_sheet, RenderOptions, SheetCamera, UpAxis, View};
