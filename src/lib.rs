@@ -18,7 +18,9 @@
 #![deny(missing_docs)]
 #![deny(unsafe_code)]
 
+pub mod format;
 pub mod io;
+pub mod lod;
 pub mod mesh;
 pub mod metrics;
 pub mod oplog;

@@ -1,0 +1,787 @@
+//! The reader's mesh (spec §7-§8): faces as corner lists, integer positions, and per-vertex
+//! lists of corners so the records can find the faces around a vertex. Refining applies a
+//! record, coarsening undoes it exactly.
+//!
+//! No half-edge twins are kept: "the face after `c` around its vertex" is the corner of the
+//! same vertex whose outgoing edge is `c`'s incoming one, found by scanning that vertex's
+//! few corners. That is all the records need, and it keeps the spec's semantics (and an
+//! independent reader) free of twin maintenance.
+
+use super::error::RecordFault;
+use super::records::{Form, Move, PosMode, Record, Spin, Split};
+
+/// No corner / no vertex.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// Limits a validating pass enforces on every vertex it checks.
+pub(crate) const MAX_VALENCE: usize = 512;
+
+/// Corner `i` steps after corner `c` in the same quad.
+#[inline]
+const fn step(c: u32, i: u32) -> u32 {
+    (c & !3) | ((c + i) & 3)
+}
+
+/// The mesh of one level.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub(crate) struct LevelMesh {
+    /// Four vertex ids per face.
+    pub corners: Vec<u32>,
+    /// Grid position of every vertex.
+    pub pos: Vec<[i32; 3]>,
+    /// First corner of each vertex (`NONE`: none).
+    head: Vec<u32>,
+    /// Next corner of the same vertex.
+    link: Vec<u32>,
+    /// Largest grid coordinate (`2^bits - 1`).
+    pub grid_max: u32,
+    /// Lowest and one-past-highest vertex changed since [`Self::take_changes`].
+    pub changed_v: (u32, u32),
+    /// Same for faces.
+    pub changed_f: (u32, u32),
+    scratch: Vec<u32>,
+    scratch2: Vec<u32>,
+    rot_buf: Vec<[u32; 3]>,
+    touched: Vec<u32>,
+}
+
+/// Adds `n` coarse steps `s` to `p`.
+#[inline]
+fn add_steps(p: [i32; 3], n: [i32; 3], s: i64) -> [i64; 3] {
+    [p[0] as i64 + n[0] as i64 * s, p[1] as i64 + n[1] as i64 * s, p[2] as i64 + n[2] as i64 * s]
+}
+
+impl LevelMesh {
+    /// An empty mesh on a grid of `bits` bits per axis.
+    pub fn new(bits: u8) -> Self {
+        LevelMesh {
+            grid_max: ((1u64 << bits) - 1) as u32,
+            changed_v: (u32::MAX, 0),
+            changed_f: (u32::MAX, 0),
+            ..Default::default()
+        }
+    }
+
+    /// Live faces.
+    #[inline]
+    pub fn face_count(&self) -> u32 {
+        (self.corners.len() / 4) as u32
+    }
+
+    /// Live vertices.
+    #[inline]
+    pub fn vertex_count(&self) -> u32 {
+        self.pos.len() as u32
+    }
+
+    /// Corners of face `f`.
+    #[inline]
+    pub fn face(&self, f: u32) -> [u32; 4] {
+        let i = 4 * f as usize;
+        [self.corners[i], self.corners[i + 1], self.corners[i + 2], self.corners[i + 3]]
+    }
+
+    /// Reserves room for `v` vertices and `f` faces in all.
+    pub fn reserve(&mut self, v: u32, f: u32) {
+        let (v, f) = (v as usize, f as usize);
+        self.pos.reserve(v.saturating_sub(self.pos.len()));
+        self.head.reserve(v.saturating_sub(self.head.len()));
+        self.corners.reserve((4 * f).saturating_sub(self.corners.len()));
+        self.link.reserve((4 * f).saturating_sub(self.link.len()));
+    }
+
+    #[inline]
+    fn touch_v(&mut self, v: u32) {
+        self.changed_v.0 = self.changed_v.0.min(v);
+        self.changed_v.1 = self.changed_v.1.max(v + 1);
+    }
+
+    #[inline]
+    fn touch_f(&mut self, f: u32) {
+        self.changed_f.0 = self.changed_f.0.min(f);
+        self.changed_f.1 = self.changed_f.1.max(f + 1);
+    }
+
+    /// The changed vertex and face ranges since the last call, clipped to the live counts.
+    pub fn take_changes(&mut self) -> (std::ops::Range<u32>, std::ops::Range<u32>) {
+        let clip = |(lo, hi): (u32, u32), n: u32| {
+            let hi = hi.min(n);
+            if lo >= hi {
+                0..0
+            } else {
+                lo..hi
+            }
+        };
+        let r = (clip(self.changed_v, self.vertex_count()), clip(self.changed_f, self.face_count()));
+        self.changed_v = (u32::MAX, 0);
+        self.changed_f = (u32::MAX, 0);
+        r
+    }
+
+    /// Marks everything changed.
+    pub fn touch_all(&mut self) {
+        self.changed_v = (0, self.vertex_count());
+        self.changed_f = (0, self.face_count());
+    }
+
+    /// Appends a vertex.
+    pub fn push_vertex(&mut self, p: [i32; 3]) -> u32 {
+        let v = self.pos.len() as u32;
+        self.pos.push(p);
+        self.head.push(NONE);
+        self.touch_v(v);
+        v
+    }
+
+    /// Appends a face (its vertices must exist).
+    pub fn push_face(&mut self, q: [u32; 4]) {
+        let f = self.face_count();
+        for (i, &v) in q.iter().enumerate() {
+            let c = 4 * f + i as u32;
+            self.corners.push(v);
+            self.link.push(NONE);
+            self.attach(c, v);
+        }
+        self.touch_f(f);
+    }
+
+    fn pop_face(&mut self) {
+        let f = self.face_count() - 1;
+        for c in (4 * f..4 * f + 4).rev() {
+            self.detach(c);
+        }
+        self.corners.truncate(4 * f as usize);
+        self.link.truncate(4 * f as usize);
+        self.touch_f(f);
+    }
+
+    fn pop_vertex(&mut self) {
+        let v = self.vertex_count() - 1;
+        self.pos.pop();
+        self.head.pop();
+        self.touch_v(v);
+    }
+
+    #[inline]
+    fn attach(&mut self, c: u32, v: u32) {
+        self.corners[c as usize] = v;
+        self.link[c as usize] = self.head[v as usize];
+        self.head[v as usize] = c;
+    }
+
+    #[inline]
+    fn detach(&mut self, c: u32) {
+        let v = self.corners[c as usize];
+        let mut p = self.head[v as usize];
+        if p == c {
+            self.head[v as usize] = self.link[c as usize];
+            return;
+        }
+        while p != NONE {
+            let n = self.link[p as usize];
+            if n == c {
+                self.link[p as usize] = self.link[c as usize];
+                return;
+            }
+            p = n;
+        }
+    }
+
+    #[inline]
+    fn set_corner(&mut self, c: u32, v: u32) {
+        self.detach(c);
+        self.attach(c, v);
+        self.touch_f(c / 4);
+    }
+
+    /// Vertex after corner `c` in its face (the end of `c`'s outgoing edge).
+    #[inline]
+    fn out(&self, c: u32) -> u32 {
+        self.corners[step(c, 1) as usize]
+    }
+
+    /// Vertex before corner `c` (the start of its incoming edge).
+    #[inline]
+    fn inn(&self, c: u32) -> u32 {
+        self.corners[step(c, 3) as usize]
+    }
+
+    /// Corners of `v` into `buf` (list order), at most `MAX_VALENCE + 1`.
+    fn corners_of(&self, v: u32, buf: &mut Vec<u32>) {
+        buf.clear();
+        let mut c = self.head[v as usize];
+        while c != NONE && buf.len() <= MAX_VALENCE {
+            buf.push(c);
+            c = self.link[c as usize];
+        }
+    }
+
+    /// The corner of the same vertex whose outgoing edge ends where `c`'s incoming edge
+    /// starts: the next face around the vertex (spec: `next_around`).
+    #[inline]
+    fn succ(&self, c: u32) -> u32 {
+        let v = self.corners[c as usize];
+        let p = self.inn(c);
+        let mut x = self.head[v as usize];
+        while x != NONE {
+            if self.out(x) == p {
+                return x;
+            }
+            x = self.link[x as usize];
+        }
+        NONE
+    }
+
+    /// The corner whose incoming edge starts where `c`'s outgoing edge ends (`prev_around`).
+    #[inline]
+    fn pred(&self, c: u32) -> u32 {
+        let v = self.corners[c as usize];
+        let p = self.out(c);
+        let mut x = self.head[v as usize];
+        while x != NONE {
+            if self.inn(x) == p {
+                return x;
+            }
+            x = self.link[x as usize];
+        }
+        NONE
+    }
+
+    /// Number of corners (faces) of `v`.
+    pub fn corners_of_count(&self, v: u32) -> u32 {
+        let (mut n, mut c) = (0, self.head[v as usize]);
+        while c != NONE {
+            n += 1;
+            c = self.link[c as usize];
+        }
+        n
+    }
+
+    /// The corner of `v` whose outgoing edge ends at `w`, or `NONE`.
+    pub fn corner_with_out(&self, v: u32, w: u32) -> u32 {
+        let mut c = self.head[v as usize];
+        while c != NONE && self.out(c) != w {
+            c = self.link[c as usize];
+        }
+        c
+    }
+
+    /// The corner of `v` on its outgoing border edge, or `NONE`.
+    pub fn out_border_corner(&self, v: u32) -> u32 {
+        let mut c = self.head[v as usize];
+        while c != NONE && self.pred(c) != NONE {
+            c = self.link[c as usize];
+        }
+        c
+    }
+
+    /// How many corners of `v` have a lower index than `c` (its face's rank around `v`).
+    pub fn corner_rank(&self, v: u32, c: u32) -> u32 {
+        let (mut n, mut x) = (0, self.head[v as usize]);
+        while x != NONE {
+            n += (x < c) as u32;
+            x = self.link[x as usize];
+        }
+        n
+    }
+
+    /// [`Self::split_fan`] for the encoder.
+    pub fn split_fan_pub(&mut self, s: &Split) -> Result<(u32, u32, u32, u32), RecordFault> {
+        self.split_fan(s)
+    }
+
+    /// [`Self::predict_k`] for the encoder.
+    pub fn predict_k_pub(&self, x: u32, z: u32, fallback: [i64; 3]) -> [i64; 3] {
+        self.predict_k(x, z, fallback)
+    }
+
+    #[inline]
+    fn p64(&self, v: u32) -> [i64; 3] {
+        let p = self.pos[v as usize];
+        [p[0] as i64, p[1] as i64, p[2] as i64]
+    }
+
+    fn on_grid(&self, v: u32, p: [i64; 3]) -> Result<[i32; 3], RecordFault> {
+        for x in p {
+            if x < 0 || x > self.grid_max as i64 {
+                return Err(RecordFault::OffGrid { vertex: v, value: x, max: self.grid_max });
+            }
+        }
+        Ok([p[0] as i32, p[1] as i32, p[2] as i32])
+    }
+
+    fn check_vertex_id(&self, v: u32) -> Result<(), RecordFault> {
+        if v >= self.vertex_count() {
+            return Err(RecordFault::NoSuchVertex { vertex: v, count: self.vertex_count() });
+        }
+        Ok(())
+    }
+
+    /// Applies the moves forward (`sign` 1, refining) or backward (-1) with coarse step `s`;
+    /// all or nothing.
+    pub fn apply_moves(&mut self, moves: &[Move], s: i64, sign: i64) -> Result<(), RecordFault> {
+        for m in moves {
+            self.check_vertex_id(m.v)?;
+            self.on_grid(m.v, self.moved(m, s, sign))?;
+        }
+        for m in moves {
+            let p = self.moved(m, s, sign);
+            self.pos[m.v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
+            self.touch_v(m.v);
+        }
+        Ok(())
+    }
+
+    #[inline]
+    fn moved(&self, m: &Move, s: i64, sign: i64) -> [i64; 3] {
+        let p = self.p64(m.v);
+        std::array::from_fn(|a| p[a] + m.delta[a] as i64 * sign * s)
+    }
+
+    /// The faces of a split: fills `scratch` with the corners of `k` that move to the new
+    /// vertex and returns `(b, d, x, z)`: the new face's side corners (`NONE`: a new dangling
+    /// vertex) and the corners of `k` across the edges `k-b` and `k-d` (`NONE`: none).
+    fn split_fan(&mut self, s: &Split) -> Result<(u32, u32, u32, u32), RecordFault> {
+        let k = s.k;
+        self.check_vertex_id(k)?;
+        let mut cs = std::mem::take(&mut self.scratch);
+        self.corners_of(k, &mut cs);
+        let val = cs.len() as u32;
+        let r = self.split_fan_in(s, &mut cs, val);
+        self.scratch = cs;
+        r
+    }
+
+    fn split_fan_in(&self, s: &Split, cs: &mut Vec<u32>, val: u32) -> Result<(u32, u32, u32, u32), RecordFault> {
+        let k = s.k;
+        if val as usize > MAX_VALENCE {
+            return Err(RecordFault::Valence { vertex: k, valence: val, limit: MAX_VALENCE as u32 });
+        }
+        let bad_fan = |index, count| RecordFault::BadFan { vertex: k, faces: val, index, count };
+        let out_border = || cs.iter().copied().find(|&c| self.pred(c) == NONE);
+        let in_border = || cs.iter().copied().find(|&c| self.succ(c) == NONE);
+        let (start, count) = match s.form {
+            Form::FaceCount => {
+                let (j, n) = (s.sel / (val + 1), s.sel % (val + 1));
+                if j >= val || n == 0 {
+                    return Err(bad_fan(j, n));
+                }
+                (j, Some(n))
+            }
+            Form::BorderCount => {
+                if s.sel == 0 || s.sel > val {
+                    return Err(bad_fan(0, s.sel));
+                }
+                (u32::MAX, Some(s.sel))
+            }
+            Form::FaceBorder => {
+                if s.sel >= val {
+                    return Err(bad_fan(s.sel, 0));
+                }
+                (s.sel, None)
+            }
+            Form::Gap => {
+                let (Some(ci), Some(co)) = (in_border(), out_border()) else {
+                    return Err(RecordFault::Border { vertex: k });
+                };
+                let (b, d) = (self.inn(ci), self.out(co));
+                if b == d {
+                    return Err(RecordFault::RepeatedCorner { face: NONE, vertex: b });
+                }
+                cs.clear();
+                return Ok((b, d, ci, co));
+            }
+        };
+        let first = if start == u32::MAX {
+            out_border().ok_or(RecordFault::Border { vertex: k })?
+        } else {
+            cs.sort_unstable();
+            cs[start as usize]
+        };
+        cs.clear();
+        cs.push(first);
+        let mut last = first;
+        loop {
+            if count.is_some_and(|n| cs.len() as u32 == n) {
+                break;
+            }
+            let c = self.succ(last);
+            if c == NONE {
+                if count.is_none() {
+                    break;
+                }
+                return Err(RecordFault::BadWalk { vertex: k });
+            }
+            if c == first || cs.len() as u32 >= val {
+                return Err(RecordFault::BadWalk { vertex: k });
+            }
+            cs.push(c);
+            last = c;
+        }
+        let b = if s.form == Form::BorderCount { NONE } else { self.out(first) };
+        let d = if s.form == Form::FaceBorder { NONE } else { self.inn(last) };
+        if b == d {
+            return Err(RecordFault::RepeatedCorner { face: NONE, vertex: b });
+        }
+        let x = if b == NONE { NONE } else { self.pred(first) };
+        let z = if d == NONE { NONE } else { self.succ(last) };
+        Ok((b, d, x, z))
+    }
+
+    /// The parallelogram prediction of `k` from the faces of corners `x` (across `k-b`) and
+    /// `z` (across `k-d`), their floor-average when both exist, `fallback` when neither.
+    fn predict_k(&self, x: u32, z: u32, fallback: [i64; 3]) -> [i64; 3] {
+        let para = |c: u32, i: u32, j: u32, o: u32| {
+            let (a, b, m) = (
+                self.p64(self.corners[step(c, i) as usize]),
+                self.p64(self.corners[step(c, j) as usize]),
+                self.p64(self.corners[step(c, o) as usize]),
+            );
+            [a[0] + b[0] - m[0], a[1] + b[1] - m[1], a[2] + b[2] - m[2]]
+        };
+        match (x != NONE, z != NONE) {
+            (true, true) => {
+                let (p, q) = (para(x, 3, 1, 2), para(z, 1, 3, 2));
+                [(p[0] + q[0]).div_euclid(2), (p[1] + q[1]).div_euclid(2), (p[2] + q[2]).div_euclid(2)]
+            }
+            (true, false) => para(x, 3, 1, 2),
+            (false, true) => para(z, 1, 3, 2),
+            (false, false) => fallback,
+        }
+    }
+
+    /// Refines by the split `s` at coarse quad count `n` with coarse step `step_n`.
+    /// `validate` checks that the result is a valid quad mesh around the split.
+    pub fn split(&mut self, s: &Split, step_n: i64, validate: bool) -> Result<(), RecordFault> {
+        let (b, d, x, z) = self.split_fan(s)?;
+        let k = s.k;
+        let kc = self.pos[k as usize];
+        let base = add_steps(kc, [-s.r[0], -s.r[1], -s.r[2]], step_n);
+        let vnew = self.vertex_count();
+        let dang = if s.form.dangling() { vnew + 1 } else { NONE };
+        let (kf, vf) = match s.mode {
+            PosMode::Mid => {
+                let kf = self.predict_k(x, z, base);
+                let kf = [kf[0] + s.res[0] as i64, kf[1] + s.res[1] as i64, kf[2] + s.res[2] as i64];
+                let par = |a: usize| ((s.parity >> a) & 1) as i64;
+                let vf = [2 * base[0] + par(0) - kf[0], 2 * base[1] + par(1) - kf[1], 2 * base[2] + par(2) - kf[2]];
+                (kf, vf)
+            }
+            PosMode::Keep | PosMode::KeepMid => {
+                let kf = base;
+                let pred = match (b, d) {
+                    (NONE, _) | (_, NONE) => kf,
+                    _ => {
+                        let (pb, pd) = (self.p64(b), self.p64(d));
+                        if s.mode == PosMode::Keep {
+                            [pb[0] + pd[0] - kf[0], pb[1] + pd[1] - kf[1], pb[2] + pd[2] - kf[2]]
+                        } else {
+                            [
+                                (pb[0] + pd[0]).div_euclid(2),
+                                (pb[1] + pd[1]).div_euclid(2),
+                                (pb[2] + pd[2]).div_euclid(2),
+                            ]
+                        }
+                    }
+                };
+                (kf, [pred[0] + s.res[0] as i64, pred[1] + s.res[1] as i64, pred[2] + s.res[2] as i64])
+            }
+        };
+        let kf = self.on_grid(k, kf)?;
+        let vf = self.on_grid(vnew, vf)?;
+        let dp = if dang != NONE {
+            // the dangling corner completes the parallelogram of the new face
+            let other = if b == NONE { self.p64(d) } else { self.p64(b) };
+            let (pk, pv) = ([kf[0] as i64, kf[1] as i64, kf[2] as i64], [vf[0] as i64, vf[1] as i64, vf[2] as i64]);
+            let p = [
+                pk[0] + pv[0] - other[0] + s.dres[0] as i64,
+                pk[1] + pv[1] - other[1] + s.dres[1] as i64,
+                pk[2] + pv[2] - other[2] + s.dres[2] as i64,
+            ];
+            Some(self.on_grid(dang, p)?)
+        } else {
+            None
+        };
+        // topology
+        let moved = std::mem::take(&mut self.scratch);
+        self.push_vertex(vf);
+        if let Some(p) = dp {
+            self.push_vertex(p);
+        }
+        for &c in &moved {
+            self.set_corner(c, vnew);
+        }
+        let (b, d) = (if b == NONE { dang } else { b }, if d == NONE { dang } else { d });
+        let q = [k, b, vnew, d];
+        let r = s.rot as usize;
+        self.push_face([q[r], q[(r + 1) % 4], q[(r + 2) % 4], q[(r + 3) % 4]]);
+        self.pos[k as usize] = kf;
+        self.touch_v(k);
+        if validate {
+            self.touched.extend_from_slice(&q);
+            for &c in &moved {
+                let f = c & !3;
+                self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
+            }
+        }
+        self.scratch = moved;
+        if s.then_rotate {
+            if let Err(e) = self.rotate_vertex(k, false, validate) {
+                let plain = Split { then_rotate: false, ..*s };
+                self.collapse(&plain, step_n)?;
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// Coarsens by undoing the split `s` (the mesh must be the one `s` produced) at coarse
+    /// quad count `n` with step `step_n`.
+    pub fn collapse(&mut self, s: &Split, step_n: i64) -> Result<(), RecordFault> {
+        let k = s.k;
+        if s.then_rotate {
+            self.rotate_vertex(k, true, false)?;
+        }
+        let f = self.face_count() - 1;
+        let vnew = self.vertex_count() - 1 - s.form.dangling() as u32;
+        let mut cs = std::mem::take(&mut self.scratch);
+        self.corners_of(vnew, &mut cs);
+        for &c in &cs {
+            if c / 4 != f {
+                self.set_corner(c, k);
+            }
+        }
+        self.scratch = cs;
+        let (kf, vf) = (self.p64(k), self.p64(vnew));
+        let base = match s.mode {
+            PosMode::Mid => [(kf[0] + vf[0]) >> 1, (kf[1] + vf[1]) >> 1, (kf[2] + vf[2]) >> 1],
+            _ => kf,
+        };
+        let kc = [base[0] + s.r[0] as i64 * step_n, base[1] + s.r[1] as i64 * step_n, base[2] + s.r[2] as i64 * step_n];
+        self.pop_face();
+        if s.form.dangling() {
+            self.pop_vertex();
+        }
+        self.pop_vertex();
+        self.pos[k as usize] = [kc[0] as i32, kc[1] as i32, kc[2] as i32];
+        self.touch_v(k);
+        Ok(())
+    }
+
+    /// Rotates (`forward`, coarsening) or un-rotates (refining) the faces around interior
+    /// vertex `v` (spec §8.5).
+    pub fn rotate_vertex(&mut self, v: u32, forward: bool, validate: bool) -> Result<(), RecordFault> {
+        self.check_vertex_id(v)?;
+        let mut cs = std::mem::take(&mut self.scratch2);
+        self.corners_of(v, &mut cs);
+        if cs.len() > MAX_VALENCE {
+            self.scratch2 = cs;
+            return Err(RecordFault::Valence {
+                vertex: v,
+                valence: cs_len_u32(MAX_VALENCE + 1),
+                limit: MAX_VALENCE as u32,
+            });
+        }
+        // new corners (+1, +2, +3 from v) of each face, from the old state
+        let mut new = std::mem::take(&mut self.rot_buf);
+        new.clear();
+        let mut fault = None;
+        for &c in &cs {
+            let g = if forward { self.pred(c) } else { self.succ(c) };
+            if g == NONE {
+                fault = Some(RecordFault::Border { vertex: v });
+                break;
+            }
+            let far = self.corners[step(g, 2) as usize];
+            let q = |i| self.corners[step(c, i) as usize];
+            new.push(if forward { [far, q(1), q(2)] } else { [q(2), q(3), far] });
+        }
+        if let Some(e) = fault {
+            self.scratch2 = cs;
+            self.rot_buf = new;
+            return Err(e);
+        }
+        for (&c, n) in cs.iter().zip(&new) {
+            for (i, &w) in n.iter().enumerate() {
+                let cc = step(c, i as u32 + 1);
+                if self.corners[cc as usize] != w {
+                    self.set_corner(cc, w);
+                }
+            }
+            if validate {
+                let f = c & !3;
+                self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
+            }
+        }
+        if validate {
+            // the vertices that lost a corner are among the old corners, still in these faces
+            self.touched.push(v);
+        }
+        self.scratch2 = cs;
+        self.rot_buf = new;
+        Ok(())
+    }
+
+    /// Rotates the edge from corner `corner` of `face` (refining direction of the record;
+    /// the inverse is [`Self::unrotate_edge`]).
+    pub fn rotate_edge(&mut self, face: u32, corner: u8, spin: Spin, validate: bool) -> Result<(), RecordFault> {
+        if face >= self.face_count() {
+            return Err(RecordFault::NoSuchFace { face, count: self.face_count() });
+        }
+        let c0 = 4 * face + corner as u32;
+        let (a, b) = (self.corners[c0 as usize], self.out(c0));
+        // b's corner whose outgoing edge goes to a
+        let mut cb = self.head[b as usize];
+        while cb != NONE && self.out(cb) != a {
+            cb = self.link[cb as usize];
+        }
+        if cb == NONE {
+            return Err(RecordFault::BorderEdge { face, corner });
+        }
+        let (c, d) = (self.corners[step(c0, 2) as usize], self.corners[step(c0, 3) as usize]);
+        let (e, f) = (self.corners[step(cb, 2) as usize], self.corners[step(cb, 3) as usize]);
+        match spin {
+            Spin::Ccw => {
+                self.set_corner(step(c0, 1), e);
+                self.set_corner(step(cb, 1), c);
+            }
+            Spin::Cw => {
+                self.set_corner(c0, f);
+                self.set_corner(cb, d);
+            }
+        }
+        if validate {
+            self.touched.clear();
+            self.touched.extend_from_slice(&[a, b, c, d, e, f]);
+        }
+        Ok(())
+    }
+
+    /// The face across the edge from corner `corner` of `face`, if any.
+    pub fn face_across(&self, face: u32, corner: u8) -> Option<u32> {
+        let c0 = 4 * face + corner as u32;
+        let c = self.corner_with_out(self.out(c0), self.corners[c0 as usize]);
+        (c != NONE).then_some(c / 4)
+    }
+
+    /// Sets the corners of face `f` (for the encoder's trials).
+    pub fn set_face(&mut self, f: u32, q: [u32; 4]) {
+        for (i, &v) in q.iter().enumerate() {
+            let c = 4 * f + i as u32;
+            if self.corners[c as usize] != v {
+                self.set_corner(c, v);
+            }
+        }
+    }
+
+    /// Undoes [`Self::rotate_edge`] with the same arguments.
+    pub fn unrotate_edge(&mut self, face: u32, corner: u8, spin: Spin) -> Result<(), RecordFault> {
+        match spin {
+            Spin::Ccw => self.rotate_edge(face, (corner + 1) & 3, Spin::Cw, false),
+            Spin::Cw => self.rotate_edge(face, (corner + 3) & 3, Spin::Ccw, false),
+        }
+    }
+
+    /// Applies one record refining. With `validate`, checks that the result is a valid quad
+    /// mesh around the change; if not, the record is undone and the fault returned.
+    pub fn refine(&mut self, r: &Record, moves: &[Move], step_n: i64, validate: bool) -> Result<(), RecordFault> {
+        self.touched.clear();
+        match *r {
+            Record::Moves { start, len } => {
+                return self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, 1)
+            }
+            Record::Split(s) => self.split(&s, step_n, validate)?,
+            Record::VertexRotation { v } => self.rotate_vertex(v, false, validate)?,
+            Record::EdgeRotation { face, corner, spin } => self.rotate_edge(face, corner, spin, validate)?,
+        }
+        if validate {
+            if let Err(e) = self.check_touched() {
+                self.coarsen(r, moves, step_n)?;
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// Undoes one record (coarsening); the mesh must be the one the record produced.
+    pub fn coarsen(&mut self, r: &Record, moves: &[Move], step_n: i64) -> Result<(), RecordFault> {
+        match *r {
+            Record::Moves { start, len } => {
+                self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, -1)
+            }
+            Record::Split(s) => self.collapse(&s, step_n),
+            Record::VertexRotation { v } => self.rotate_vertex(v, true, false),
+            Record::EdgeRotation { face, corner, spin } => self.unrotate_edge(face, corner, spin),
+        }
+    }
+
+    fn check_touched(&mut self) -> Result<(), RecordFault> {
+        let mut t = std::mem::take(&mut self.touched);
+        t.sort_unstable();
+        t.dedup();
+        let r = t.iter().try_for_each(|&v| self.check_vertex(v));
+        self.touched = t;
+        r
+    }
+
+    /// Checks that vertex `v` is manifold (spec §12): it has 1 to `MAX_VALENCE` corners, its
+    /// faces do not repeat it or any other corner, its outgoing and incoming edges are all
+    /// distinct, and walking from face to face around it visits every corner in one cycle
+    /// (interior) or one chain (border).
+    pub fn check_vertex(&mut self, v: u32) -> Result<(), RecordFault> {
+        let mut cs = std::mem::take(&mut self.scratch);
+        self.corners_of(v, &mut cs);
+        let r = self.check_vertex_in(v, &cs);
+        self.scratch = cs;
+        r
+    }
+
+    fn check_vertex_in(&self, v: u32, cs: &[u32]) -> Result<(), RecordFault> {
+        let n = cs.len();
+        if n == 0 {
+            return Err(RecordFault::NonManifold { vertex: v });
+        }
+        if n > MAX_VALENCE {
+            return Err(RecordFault::Valence { vertex: v, valence: cs_len_u32(n), limit: MAX_VALENCE as u32 });
+        }
+        for &c in cs {
+            let q = self.face(c / 4);
+            for i in 0..4 {
+                for j in i + 1..4 {
+                    if q[i] == q[j] {
+                        return Err(RecordFault::RepeatedCorner { face: c / 4, vertex: q[i] });
+                    }
+                }
+            }
+        }
+        for (i, &a) in cs.iter().enumerate() {
+            for &b in &cs[i + 1..] {
+                if self.out(a) == self.out(b) || self.inn(a) == self.inn(b) {
+                    return Err(RecordFault::NonManifold { vertex: v });
+                }
+            }
+        }
+        let mut starts = cs.iter().copied().filter(|&c| self.pred(c) == NONE);
+        let border = starts.next();
+        if starts.next().is_some() {
+            return Err(RecordFault::NonManifold { vertex: v });
+        }
+        let first = border.unwrap_or(cs[0]);
+        let mut c = first;
+        for _ in 1..n {
+            c = self.succ(c);
+            if c == NONE || c == first {
+                return Err(RecordFault::NonManifold { vertex: v });
+            }
+        }
+        let end = self.succ(c);
+        if (border.is_none() && end != first) || (border.is_some() && end != NONE) {
+            return Err(RecordFault::NonManifold { vertex: v });
+        }
+        Ok(())
+    }
+}
+
+fn cs_len_u32(n: usize) -> u32 {
+    u32::try_from(n).unwrap_or(u32::MAX)
+}

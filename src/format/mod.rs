@@ -1,0 +1,293 @@
+//! The progressive `.qlod` format: one file holding a quad mesh at every level of detail.
+//!
+//! [`bake`] runs the simplifier on a quad mesh `M0` and records every level from `M0` (the
+//! *full* level) down to the coarsest (the *base*); [`Lod`](crate::lod::Lod) and
+//! [`LodStream`](crate::lod::LodStream) read it back at any quad count. The normative
+//! description is `format-spec/qlod.md`; this module follows its section numbers.
+//!
+//! ```
+//! use quadlod::format::{bake, BakeOptions};
+//! use quadlod::lod::Lod;
+//! # let grid = quadlod::simplify::doc_grid(8);
+//! let baked = bake(&grid, None, &BakeOptions::default(), None)?;
+//! let mut lod = Lod::from_bytes(baked.bytes)?;
+//! assert_eq!(lod.quad_count(), lod.base_quads());
+//! lod.set_quad_count(40)?;
+//! assert_eq!(lod.quad_count(), 40);
+//! lod.set_quad_count(lod.full_quads())?;
+//! assert_eq!(lod.quads().len(), 64);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+//!
+//! Design in short (spec §2 says why):
+//! - elements are numbered in progressive order, so a level with `n` quads and `v` vertices
+//!   is faces `0..n` and vertices `0..v`, and a split always adds face `n` and vertex `v`;
+//! - a split names the vertex that splits and picks its faces by a small index into that
+//!   vertex's fan, so it costs about 2 bytes of topology, not a list of faces;
+//! - positions are integers on a grid; the merged vertex of a collapse is the midpoint of
+//!   the two it merges plus whole *coarse steps* (a step grows with `mu(n)`), so a split
+//!   stores one fine residual against a parallelogram prediction and a few small integers;
+//! - smoothing moves are carried only when a vertex drifts from what a reader shows by more
+//!   than a tolerance, so every level stays within `tolerance · mu(n)` of the simplifier;
+//! - records are grouped in independently zstd-compressed chunks with a CRC-32 each and an
+//!   index up front, so a stream can refine chunk by chunk and a reader can seek.
+
+pub(crate) mod base;
+mod bytes;
+mod encode;
+mod error;
+pub(crate) mod header;
+pub(crate) mod mesh;
+mod quant;
+pub(crate) mod records;
+mod writer;
+
+pub use bytes::crc32;
+pub use error::{BakeError, DecodeError, DecodeErrorKind, RecordFault};
+pub use header::{ChunkEntry, DecodeLimits, Header, MAGIC, VERSION_MAJOR, VERSION_MINOR};
+pub use quant::{coarse_step, Quant};
+
+use crate::mesh::{QuadMesh, TriMesh};
+use crate::oplog::{OpSink, Record};
+use crate::simplify::{Options, Progress, Simplifier, Target};
+use std::path::Path;
+
+/// Bake settings. `BakeOptions::default()` suits any mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BakeOptions {
+    /// Stop simplifying at this many quads (the base level). `None` (the default): as coarse
+    /// as the simplifier goes while every level stays a valid quad mesh; for a closed genus-0
+    /// surface that can be a handful of quads. Every level in between is in the file, so a
+    /// coarse base costs a few bytes, not quality: a viewer picks its level with
+    /// [`Lod::level_for_error`](crate::lod::Lod::level_for_error).
+    pub base_quads: Option<usize>,
+    /// How far a vertex of level `n` may be from the simplifier's own position, as a fraction
+    /// of `mu(n) = sqrt(Area(M0) / n)` (the side of an ideal square quad at that level).
+    /// Larger values give smaller files. Default 0.2.
+    pub tolerance_rel_mu: f64,
+    /// Quantization bits per axis, 8 to 24. Default 16.
+    pub bits_per_axis: u8,
+    /// Records per chunk (a chunk ends at the first level boundary after this many).
+    /// Default 4096.
+    pub chunk_records: u32,
+    /// zstd compression level (1 to 22). Default 19.
+    pub zstd_level: i32,
+    /// The simplifier's settings.
+    pub simplify: Options,
+}
+
+impl Default for BakeOptions {
+    fn default() -> Self {
+        BakeOptions {
+            base_quads: None,
+            tolerance_rel_mu: 0.2,
+            bits_per_axis: 16,
+            chunk_records: 4096,
+            zstd_level: 19,
+            simplify: Options::default(),
+        }
+    }
+}
+
+/// Uncompressed record bytes by kind (spec §8), and counts.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct RecordBytes {
+    /// All records, uncompressed.
+    pub raw: u64,
+    /// The same records had they used bincode 2's standard varints instead of LEB128.
+    pub bincode: u64,
+    /// Split records: bytes and count.
+    pub splits: u64,
+    /// See `splits`.
+    pub split_count: u64,
+    /// Move batches: bytes, batches and moves.
+    pub moves: u64,
+    /// See `moves`.
+    pub move_batches: u64,
+    /// See `moves`.
+    pub move_count: u64,
+    /// Vertex rotations: bytes and count.
+    pub vertex_rotations: u64,
+    /// See `vertex_rotations`.
+    pub vertex_rotation_count: u64,
+    /// Edge rotations: bytes and count.
+    pub edge_rotations: u64,
+    /// See `edge_rotations`.
+    pub edge_rotation_count: u64,
+}
+
+/// What a bake produced.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct BakeReport {
+    /// Quads and vertices of the full level (`M0`).
+    pub quads_full: usize,
+    /// See `quads_full`.
+    pub vertices_full: usize,
+    /// Quads and vertices of the base level.
+    pub quads_base: usize,
+    /// See `quads_base`.
+    pub vertices_base: usize,
+    /// File size.
+    pub file_bytes: usize,
+    /// Bytes of the header, and of each section including its 24-byte section header.
+    pub header_bytes: usize,
+    /// See `header_bytes`.
+    pub index_bytes: usize,
+    /// See `header_bytes`.
+    pub levels_bytes: usize,
+    /// See `header_bytes`.
+    pub base_bytes: usize,
+    /// See `header_bytes` (all chunks, compressed).
+    pub chunk_bytes: usize,
+    /// Number of chunks.
+    pub chunk_count: usize,
+    /// Records by kind.
+    pub records: RecordBytes,
+    /// Largest distance between a vertex of some level and the simplifier's position of it
+    /// at that level (model units).
+    pub max_deviation: f64,
+    /// The same, divided by `mu(n)`; at most the tolerance (or half a coarse step per axis
+    /// right after a move).
+    pub max_deviation_rel_mu: f64,
+    /// Vertex moves the simplifier reported (before filtering).
+    pub log_moves: u64,
+    /// The tolerance used.
+    pub tolerance_rel_mu: f64,
+    /// Coarse step at the full level, in grid steps.
+    pub step_full: u32,
+    /// Error estimate of the base level (model units).
+    pub max_error: f64,
+    /// The simplifier's report.
+    pub simplifier: crate::simplify::Report,
+}
+
+/// A baked file and how its elements relate to the input.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Baked {
+    /// The file.
+    pub bytes: Vec<u8>,
+    /// Sizes and counts.
+    pub report: BakeReport,
+    /// For each vertex id of the file, the input mesh's vertex.
+    pub vertex_origin: Vec<u32>,
+    /// For each face id of the file, the input mesh's face.
+    pub face_origin: Vec<u32>,
+}
+
+struct Tee<'a, 'b> {
+    a: &'a mut writer::Pass,
+    b: Option<&'b mut dyn OpSink>,
+}
+
+impl OpSink for Tee<'_, '_> {
+    fn record(&mut self, r: &Record) {
+        self.a.record(r);
+        if let Some(b) = self.b.as_deref_mut() {
+            b.record(r);
+        }
+    }
+}
+
+/// Bakes `m0` into a `.qlod` file: runs the simplifier (vertices stay on `reference`, or on
+/// `m0` itself) from `m0` down to the base and encodes every level.
+///
+/// Deterministic: the same input and options give the same bytes for any thread count.
+/// O(simplification) time; memory O(|M0|) plus the records kept.
+///
+/// # Errors
+/// A bad option, a simplifier that cannot start, or (a bug) an encoder self-check failure.
+pub fn bake(
+    m0: &QuadMesh,
+    reference: Option<&TriMesh>,
+    opts: &BakeOptions,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<Baked, BakeError> {
+    bake_observed(m0, reference, opts, None, progress)
+}
+
+/// [`bake`], also sending every simplifier record to `observer` (for tests that rebuild the
+/// simplifier's levels).
+#[doc(hidden)]
+pub fn bake_observed(
+    m0: &QuadMesh,
+    reference: Option<&TriMesh>,
+    opts: &BakeOptions,
+    observer: Option<&mut dyn OpSink>,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<Baked, BakeError> {
+    check_options(opts)?;
+    if m0.quad_count() == 0 || m0.quad_count() >= 1 << 25 || m0.vertex_count() >= 1 << 25 {
+        return Err(BakeError::Input(format!(
+            "{} quads, {} vertices (1 to 2^25 - 1 each)",
+            m0.quad_count(),
+            m0.vertex_count()
+        )));
+    }
+    if m0.positions().iter().any(|p| !p.is_finite()) {
+        return Err(BakeError::Input("a coordinate is not finite".into()));
+    }
+    let quant = Quant::over(m0.positions(), opts.bits_per_axis);
+    let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu);
+    let mut s = Simplifier::new(m0, reference, opts.simplify.clone())?;
+    let target = match opts.base_quads {
+        Some(n) => Target::Quads(n.max(1)),
+        None => Target::Coarsest,
+    };
+    let report = {
+        let mut tee = Tee { a: &mut pass, b: observer };
+        s.run(target, &mut tee, progress)
+    };
+    pass.finish();
+    if let Some(e) = pass.error.take() {
+        return Err(e);
+    }
+    let mut baked = encode::encode_pass(&pass, m0, opts)?;
+    baked.report.simplifier = report;
+    Ok(baked)
+}
+
+/// [`bake`] and write the file atomically to `path`.
+///
+/// # Errors
+/// As [`bake`], or an I/O error.
+pub fn bake_to_file(
+    path: impl AsRef<Path>,
+    m0: &QuadMesh,
+    reference: Option<&TriMesh>,
+    opts: &BakeOptions,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<BakeReport, BakeError> {
+    let baked = bake(m0, reference, opts, progress)?;
+    crate::io::write_atomic(path, |w| w.write_all(&baked.bytes).map_err(BakeError::Io))?;
+    Ok(baked.report)
+}
+
+/// The size baseline: `m0` as a `.qlod` file whose base is the full mesh and that has no
+/// records (the same quantization, base encoding and zstd).
+///
+/// # Errors
+/// As [`bake`] for the input checks.
+pub fn encode_full(m0: &QuadMesh, opts: &BakeOptions) -> Result<Vec<u8>, BakeError> {
+    check_options(opts)?;
+    let quant = Quant::over(m0.positions(), opts.bits_per_axis);
+    let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu);
+    pass.finish();
+    Ok(encode::encode_pass(&pass, m0, opts)?.bytes)
+}
+
+fn check_options(o: &BakeOptions) -> Result<(), BakeError> {
+    let bad = |name, value: f64, range| Err(BakeError::BadOption { name, value, range });
+    if !(o.tolerance_rel_mu > 0.0 && o.tolerance_rel_mu <= 10.0) {
+        return bad("tolerance_rel_mu", o.tolerance_rel_mu, "(0, 10]");
+    }
+    if !(8..=24).contains(&o.bits_per_axis) {
+        return bad("bits_per_axis", o.bits_per_axis as f64, "8 to 24");
+    }
+    if !(1..=22).contains(&o.zstd_level) {
+        return bad("zstd_level", o.zstd_level as f64, "1 to 22");
+    }
+    if o.chunk_records == 0 {
+        return bad("chunk_records", 0.0, ">= 1");
+    }
+    Ok(())
+}

@@ -1,0 +1,435 @@
+//! The coarsening pass of a bake: an [`OpSink`] that follows the simplifier, keeps the
+//! *reader view* (the grid positions a reader will see) and decides, level by level, which
+//! vertex moves the file carries.
+//!
+//! The view follows the simplifier's connectivity exactly. Its positions change only
+//!
+//! - at a collapse: the merged vertex gets the grid point nearest its true position at the
+//!   end of the level, as the midpoint of the two merged vertices (or the kept vertex's old
+//!   position) plus whole coarse steps;
+//! - at a level boundary: a vertex whose true position (after all smoothing of the level)
+//!   is farther than `tolerance · mu(n)` from its view moves by whole coarse steps to the
+//!   grid point nearest it.
+//!
+//! So at every level each vertex of the view is within `tolerance · mu(n)` (or, right after
+//! it moved, half a coarse step per axis) of the simplifier's position. Only vertices that
+//! moved since the last boundary are checked: the others kept their distance, and `mu(n)`
+//! only grows as the mesh coarsens.
+
+use super::error::BakeError;
+use super::quant::{coarse_step, Quant};
+use crate::mesh::QuadMesh;
+use crate::oplog::{OpSink, Record, RewriteKind};
+use glam::DVec3;
+
+/// How the merged vertex of a collapse is placed in the view.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Base {
+    /// Midpoint of the two merged vertices, plus coarse steps.
+    Mid,
+    /// The kept vertex's old position, plus coarse steps.
+    Keep,
+}
+
+/// A rotation of the log, in input ids.
+#[derive(Debug, Clone)]
+pub(crate) struct Rot {
+    /// Vertex rotation centre, or `u32::MAX` for an edge rotation.
+    pub centre: u32,
+    /// Changed faces: (face, before, after).
+    pub faces: Vec<(u32, [u32; 4], [u32; 4])>,
+}
+
+/// One coarsening transition `n + 1 -> n`, in input ids.
+#[derive(Debug, Clone)]
+pub(crate) struct Trans {
+    /// Rotations before the collapse, in log order.
+    pub rots: Vec<Rot>,
+    /// Removed face and its corners.
+    pub face: u32,
+    /// Its corners.
+    pub corners: [u32; 4],
+    /// Kept, merged and dangling vertex.
+    pub keep: u32,
+    /// See `keep`.
+    pub gone: u32,
+    /// See `keep`.
+    pub dangling: Option<u32>,
+    /// View positions at level `n + 1` of keep, gone and dangling.
+    pub fine: [[i32; 3]; 3],
+    /// Placement of keep at level `n`.
+    pub base: Base,
+    /// Coarse steps from the base.
+    pub r: [i32; 3],
+    /// Moves at the boundary of level `n`: (vertex, coarse steps added when coarsening).
+    pub moves: Vec<(u32, [i32; 3])>,
+    /// Faces whose `gone` corner became `keep`, with their corners before (for the
+    /// encoder's check).
+    pub renamed: Vec<(u32, [u32; 4])>,
+}
+
+/// Statistics of the coarsening pass.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct PassStats {
+    /// Largest distance between view and simplifier seen at any level.
+    pub max_dev: f64,
+    /// Largest such distance divided by `mu(n)`.
+    pub max_dev_rel_mu: f64,
+    /// Vertex moves in the log.
+    pub log_moves: u64,
+}
+
+/// The writer's sink. See the module docs.
+pub(crate) struct Pass {
+    pub quant: Quant,
+    tol: f64,
+    area: f64,
+    pub quads_full: u32,
+    pub step_full: u32,
+    pub faces: Vec<[u32; 4]>,
+    pub face_alive: Vec<bool>,
+    pub vert_alive: Vec<bool>,
+    truep: Vec<DVec3>,
+    pub view: Vec<[i32; 3]>,
+    dirty: Vec<u32>,
+    is_dirty: Vec<bool>,
+    pub quads: u32,
+    pub trans: Vec<Trans>,
+    pending: Vec<Rot>,
+    cur: Option<Trans>,
+    pub error: Option<BakeError>,
+    records: u64,
+    pub stats: PassStats,
+    /// Full-level points the error estimate measures (the view of `M0`, subsampled).
+    full_pts: Vec<DVec3>,
+    /// Next quad count at or below which the error is sampled.
+    next_sample: u32,
+    /// Error samples `(quads, max distance)`, coarsening order.
+    pub samples: Vec<(u32, f64)>,
+}
+
+/// Error samples are taken every quarter octave of quad count.
+const SAMPLE_RATIO: f64 = 0.840_896_415_253_714_6; // 2^(-1/4)
+/// At most this many full-level points are measured per sample.
+const SAMPLE_POINTS: usize = 16384;
+
+impl Pass {
+    /// Starts at `m0` (level `quads_full`, view = `m0` on the grid).
+    pub fn new(m0: &QuadMesh, quant: Quant, tol: f64) -> Pass {
+        let area: f64 = (0..m0.quad_count() as u32)
+            .map(|f| {
+                let [p0, p1, p2, p3] = m0.face_positions(f);
+                0.25 * ((p1 - p0).cross(p2 - p0).length()
+                    + (p2 - p0).cross(p3 - p0).length()
+                    + (p1 - p0).cross(p3 - p0).length()
+                    + (p2 - p1).cross(p3 - p1).length())
+            })
+            .sum();
+        let quads_full = m0.quad_count() as u32;
+        let mu0 = (area / quads_full.max(1) as f64).sqrt();
+        // half the tolerance at the full level, in grid steps
+        let step_full = ((0.5 * tol * mu0 / quant.cell).floor()).clamp(1.0, (1u32 << 30) as f64) as u32;
+        Pass {
+            quant,
+            tol,
+            area,
+            quads_full,
+            step_full,
+            faces: m0.faces().collect(),
+            face_alive: vec![true; m0.quad_count()],
+            vert_alive: vec![true; m0.vertex_count()],
+            truep: m0.positions().to_vec(),
+            view: m0.positions().iter().map(|&p| quant.quantize(p)).collect(),
+            dirty: Vec::new(),
+            is_dirty: vec![false; m0.vertex_count()],
+            quads: quads_full,
+            trans: Vec::new(),
+            pending: Vec::new(),
+            cur: None,
+            error: None,
+            records: 0,
+            stats: PassStats::default(),
+            full_pts: {
+                let stride = m0.vertex_count().div_ceil(SAMPLE_POINTS).max(1);
+                m0.positions().iter().step_by(stride).map(|&p| quant.dequantize(quant.quantize(p))).collect()
+            },
+            next_sample: (quads_full as f64 * SAMPLE_RATIO) as u32,
+            samples: Vec::new(),
+        }
+    }
+
+    /// `mu(n) = sqrt(Area(M0) / n)`.
+    pub fn mu(&self, n: u32) -> f64 {
+        (self.area / n.max(1) as f64).sqrt()
+    }
+
+    fn mark(&mut self, v: u32) {
+        if !self.is_dirty[v as usize] {
+            self.is_dirty[v as usize] = true;
+            self.dirty.push(v);
+        }
+    }
+
+    /// `base + r * s` nearest `target` per axis, kept on the grid.
+    fn steps_toward(&self, base: [i32; 3], target: [i32; 3], s: i64) -> [i32; 3] {
+        std::array::from_fn(|a| {
+            let (b, t) = (base[a] as i64, target[a] as i64);
+            let mut r = (t - b).div_euclid(s);
+            if 2 * ((t - b) - r * s) > s {
+                r += 1;
+            }
+            let x = b + r * s;
+            if x > self.quant.max() {
+                r -= 1;
+            } else if x < 0 {
+                r += 1;
+            }
+            r as i32
+        })
+    }
+
+    fn dist(&self, v: u32) -> f64 {
+        self.quant.dequantize(self.view[v as usize]).distance(self.truep[v as usize])
+    }
+
+    /// Closes the level the current transition ends at.
+    fn close_level(&mut self) {
+        let Some(mut t) = self.cur.take() else { return };
+        let n = self.quads;
+        let s = coarse_step(self.step_full, self.quads_full, n);
+        let mu = self.mu(n);
+        let k = t.keep;
+        let target = self.quant.quantize(self.truep[k as usize]);
+        let [kf, gf, _] = t.fine;
+        let mid: [i32; 3] = std::array::from_fn(|a| ((kf[a] as i64 + gf[a] as i64) >> 1) as i32);
+        let d2 = |p: [i32; 3]| (0..3).map(|a| ((p[a] - target[a]) as f64).powi(2)).sum::<f64>();
+        let (base, bp) = if d2(mid) <= d2(kf) { (Base::Mid, mid) } else { (Base::Keep, kf) };
+        t.base = base;
+        t.r = self.steps_toward(bp, target, s);
+        self.view[k as usize] = std::array::from_fn(|a| (bp[a] as i64 + t.r[a] as i64 * s) as i32);
+        let dk = self.dist(k);
+        self.stats.max_dev = self.stats.max_dev.max(dk);
+        self.stats.max_dev_rel_mu = self.stats.max_dev_rel_mu.max(dk / mu);
+        let mut dirty = std::mem::take(&mut self.dirty);
+        dirty.sort_unstable();
+        for &v in &dirty {
+            self.is_dirty[v as usize] = false;
+            if v == k || !self.vert_alive[v as usize] {
+                continue;
+            }
+            let mut d = self.dist(v);
+            if d > self.tol * mu {
+                let q = self.quant.quantize(self.truep[v as usize]);
+                let delta = self.steps_toward(self.view[v as usize], q, s);
+                if delta != [0; 3] {
+                    let p = &mut self.view[v as usize];
+                    *p = std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32);
+                    t.moves.push((v, delta));
+                    d = self.dist(v);
+                }
+            }
+            self.stats.max_dev = self.stats.max_dev.max(d);
+            self.stats.max_dev_rel_mu = self.stats.max_dev_rel_mu.max(d / mu);
+        }
+        dirty.clear();
+        self.dirty = dirty;
+        self.trans.push(t);
+        if n <= self.next_sample {
+            self.sample(n);
+            self.next_sample = (n as f64 * SAMPLE_RATIO) as u32;
+        }
+    }
+
+    /// Records the error estimate of the current level `n`: the largest distance from a
+    /// full-level point to the level's surface (quads split on their shorter diagonal), and
+    /// never less than the estimate of a finer level.
+    fn sample(&mut self, n: u32) {
+        let pts: Vec<DVec3> = self.view.iter().map(|&q| self.quant.dequantize(q)).collect();
+        let mut tris = Vec::with_capacity(2 * n as usize);
+        for (f, q) in self.faces.iter().enumerate() {
+            if self.face_alive[f] {
+                let p = q.map(|v| pts[v as usize]);
+                if p[0].distance_squared(p[2]) <= p[1].distance_squared(p[3]) {
+                    tris.extend([[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
+                } else {
+                    tris.extend([[q[0], q[1], q[3]], [q[1], q[2], q[3]]]);
+                }
+            }
+        }
+        let Ok(bvh) = crate::surface::TriangleBvh::new(&pts, &tris) else { return };
+        let mut e: f64 = self.samples.last().map_or(0.0, |s| s.1);
+        let mut hint = 0;
+        for &p in &self.full_pts {
+            let (d2, t) = bvh.distance_sq_hinted(p, hint);
+            hint = t;
+            e = e.max(d2.sqrt());
+        }
+        match self.samples.last_mut() {
+            Some(last) if last.0 == n => last.1 = e,
+            _ => self.samples.push((n, e)),
+        }
+    }
+
+    /// Ends the pass: closes the last level. Rotations after the last collapse (the
+    /// simplifier found nothing to collapse after them) are not part of any level and are
+    /// undone in the view; moves after them still count for the base level.
+    pub fn finish(&mut self) {
+        self.close_level();
+        for rot in std::mem::take(&mut self.pending).iter().rev() {
+            for &(f, before, _) in rot.faces.iter().rev() {
+                self.faces[f as usize] = before;
+            }
+        }
+        let Some(mut last) = self.trans.pop() else { return };
+        let n = self.quads;
+        let s = coarse_step(self.step_full, self.quads_full, n);
+        let mu = self.mu(n);
+        let mut dirty = std::mem::take(&mut self.dirty);
+        dirty.sort_unstable();
+        for &v in &dirty {
+            self.is_dirty[v as usize] = false;
+            if !self.vert_alive[v as usize] {
+                continue;
+            }
+            let mut d = self.dist(v);
+            if d > self.tol * mu {
+                let q = self.quant.quantize(self.truep[v as usize]);
+                let delta = self.steps_toward(self.view[v as usize], q, s);
+                if delta != [0; 3] {
+                    let p = &mut self.view[v as usize];
+                    *p = std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32);
+                    if v == last.keep {
+                        for a in 0..3 {
+                            last.r[a] += delta[a];
+                        }
+                    } else if let Some(m) = last.moves.iter_mut().find(|m| m.0 == v) {
+                        for a in 0..3 {
+                            m.1[a] += delta[a];
+                        }
+                    } else {
+                        last.moves.push((v, delta));
+                    }
+                    d = self.dist(v);
+                }
+            }
+            self.stats.max_dev = self.stats.max_dev.max(d);
+            self.stats.max_dev_rel_mu = self.stats.max_dev_rel_mu.max(d / mu);
+        }
+        last.moves.retain(|m| m.1 != [0; 3]);
+        self.trans.push(last);
+        self.sample(n);
+    }
+
+    fn fail(&mut self, e: BakeError) {
+        if self.error.is_none() {
+            self.error = Some(e);
+        }
+    }
+}
+
+impl OpSink for Pass {
+    fn record(&mut self, r: &Record) {
+        self.records += 1;
+        if self.error.is_some() {
+            return;
+        }
+        match r {
+            Record::Move(m) => {
+                self.stats.log_moves += 1;
+                if self.vert_alive.get(m.vertex as usize) != Some(&true) {
+                    return self.fail(BakeError::Internal {
+                        quads: self.quads,
+                        detail: format!("move of dead vertex {}", m.vertex),
+                    });
+                }
+                self.truep[m.vertex as usize] = m.to;
+                self.mark(m.vertex);
+            }
+            Record::Rewrite(w) => {
+                self.close_level();
+                let mut faces = Vec::with_capacity(w.faces.len());
+                for fc in &w.faces {
+                    let f = fc.face as usize;
+                    if self.faces.get(f) != Some(&fc.before) || !self.face_alive[f] {
+                        return self
+                            .fail(BakeError::Internal { quads: self.quads, detail: format!("rewrite of face {f}") });
+                    }
+                    self.faces[f] = fc.after;
+                    faces.push((fc.face, fc.before, fc.after));
+                }
+                let centre = match w.kind {
+                    RewriteKind::VertexRotate => {
+                        let first = w.faces.first().map(|fc| fc.before).unwrap_or([u32::MAX; 4]);
+                        first
+                            .into_iter()
+                            .find(|v| w.faces.iter().all(|fc| fc.before.contains(v) && fc.after.contains(v)))
+                            .unwrap_or(u32::MAX)
+                    }
+                    RewriteKind::EdgeRotate(_) => u32::MAX,
+                };
+                if matches!(w.kind, RewriteKind::VertexRotate) && centre == u32::MAX {
+                    return self.fail(BakeError::Internal {
+                        quads: self.quads,
+                        detail: "vertex rotation without a centre".into(),
+                    });
+                }
+                self.pending.push(Rot { centre, faces });
+            }
+            Record::Collapse(c) => {
+                if c.kind == crate::oplog::CollapseKind::Singlet {
+                    return self.fail(BakeError::Unsupported { record: self.records - 1, what: "singlet removal" });
+                }
+                self.close_level();
+                let f = c.face as usize;
+                if self.faces.get(f) != Some(&c.corners) || !self.face_alive[f] {
+                    return self
+                        .fail(BakeError::Internal { quads: self.quads, detail: format!("collapse of face {f}") });
+                }
+                self.face_alive[f] = false;
+                let renamed = c.renamed.iter().map(|&g| (g, self.faces[g as usize])).collect();
+                for &g in &c.renamed {
+                    if let Some(x) = self.faces[g as usize].iter_mut().find(|x| **x == c.gone) {
+                        *x = c.keep;
+                    }
+                }
+                if cfg!(debug_assertions) {
+                    let left: Vec<usize> = (0..self.faces.len())
+                        .filter(|&g| self.face_alive[g] && self.faces[g].contains(&c.gone))
+                        .collect();
+                    if !left.is_empty() {
+                        return self.fail(BakeError::Internal {
+                            quads: self.quads,
+                            detail: format!(
+                                "record {}: collapse of {:?} leaves faces {left:?} on vertex {}",
+                                self.records - 1,
+                                c.kind,
+                                c.gone
+                            ),
+                        });
+                    }
+                }
+                let vd = c.dangling.map_or([0; 3], |d| self.view[d as usize]);
+                self.vert_alive[c.gone as usize] = false;
+                if let Some(d) = c.dangling {
+                    self.vert_alive[d as usize] = false;
+                }
+                self.truep[c.keep as usize] = c.keep_to;
+                self.mark(c.keep);
+                self.quads -= 1;
+                self.cur = Some(Trans {
+                    rots: std::mem::take(&mut self.pending),
+                    face: c.face,
+                    corners: c.corners,
+                    keep: c.keep,
+                    gone: c.gone,
+                    dangling: c.dangling,
+                    fine: [self.view[c.keep as usize], self.view[c.gone as usize], vd],
+                    base: Base::Mid,
+                    r: [0; 3],
+                    moves: Vec::new(),
+                    renamed,
+                });
+            }
+        }
+    }
+}

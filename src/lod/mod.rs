@@ -1,0 +1,446 @@
+//! Reading `.qlod` files: [`Lod`] over a whole file (in memory or memory-mapped) and
+//! [`LodStream`] over bytes as they arrive. Both move to any level with
+//! [`Lod::set_quad_count`], refining (replaying records forward) or coarsening (undoing
+//! them) with cost proportional to the records crossed.
+//!
+//! Every file is untrusted input: counts, offsets and ids are checked before use, and the
+//! first time a chunk is applied every record is checked to leave a valid quad mesh
+//! (spec §12). Afterwards the same records replay without those checks, because undoing and
+//! redoing validated records reproduces validated meshes exactly.
+
+mod mmap;
+mod scan;
+mod stream;
+
+pub use stream::LodStream;
+
+use crate::format::header::{ChunkEntry, DecodeLimits, Header};
+use crate::format::mesh::LevelMesh;
+use crate::format::records::{parse, Parsed, Record};
+use crate::format::{coarse_step, DecodeError, DecodeErrorKind, Quant};
+use crate::QuadMesh;
+use std::ops::Range;
+use std::path::Path;
+
+/// The bytes behind a [`Lod`].
+#[derive(Debug)]
+enum Source {
+    Owned(Vec<u8>),
+    Mapped(mmap::Mapped),
+}
+
+impl std::ops::Deref for Source {
+    type Target = [u8];
+    fn deref(&self) -> &[u8] {
+        match self {
+            Source::Owned(v) => v,
+            Source::Mapped(m) => m,
+        }
+    }
+}
+
+/// What changed since the last call to [`Lod::take_changes`]: vertex and face id ranges
+/// (within the current counts) whose positions or corners a renderer must re-upload.
+/// Elements past the old counts are new; elements past the new counts are gone.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct Changes {
+    /// Vertex ids whose position changed (or that are new).
+    pub vertices: Range<u32>,
+    /// Face ids whose corners changed (or that are new).
+    pub faces: Range<u32>,
+}
+
+/// A `.qlod` file at one level of detail at a time.
+///
+/// ```
+/// # let grid = quadlod::simplify::doc_grid(8);
+/// # let bytes = quadlod::format::bake(&grid, None, &Default::default(), None)?.bytes;
+/// let mut lod = quadlod::lod::Lod::from_bytes(bytes)?;
+/// lod.set_quad_count(lod.full_quads())?;
+/// let tris = lod.triangles(); // two per quad, on the shorter diagonal
+/// assert_eq!(tris.len(), 2 * lod.quad_count());
+/// let pos = lod.positions_f32();
+/// assert_eq!(pos.len(), lod.vertex_count());
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug)]
+pub struct Lod {
+    data: Source,
+    header: Header,
+    index: Vec<ChunkEntry>,
+    levels: Vec<(u32, f32)>,
+    chunks_at: u64,
+    /// Chunks whose bytes are present (all, except in a stream).
+    available: usize,
+    mesh: LevelMesh,
+    parsed: Parsed,
+    parsed_chunk: Option<usize>,
+    /// Per chunk, how many of its transitions have been applied (and checked) once.
+    validated: Vec<u32>,
+    zbuf: Vec<u8>,
+    zstd: Option<Zstd>,
+}
+
+/// A reusable zstd context (one allocation per reader, not per chunk).
+struct Zstd(zstd::bulk::Decompressor<'static>);
+
+impl std::fmt::Debug for Zstd {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Zstd")
+    }
+}
+
+impl Lod {
+    /// Reads a complete file from memory, at its base level. Checks the header, the
+    /// sections, the index and the base mesh; chunks are checked when first applied.
+    ///
+    /// # Errors
+    /// The first problem found, with its offset.
+    pub fn from_bytes(bytes: impl Into<Vec<u8>>) -> Result<Lod, DecodeError> {
+        Self::with_source(Source::Owned(bytes.into()), &DecodeLimits::default())
+    }
+
+    /// [`Self::from_bytes`] with explicit limits.
+    ///
+    /// # Errors
+    /// As [`Self::from_bytes`], and counts over `limits`.
+    pub fn from_bytes_with_limits(bytes: impl Into<Vec<u8>>, limits: &DecodeLimits) -> Result<Lod, DecodeError> {
+        Self::with_source(Source::Owned(bytes.into()), limits)
+    }
+
+    /// Memory-maps the file at `path` and reads it as [`Self::from_bytes`] does.
+    ///
+    /// The file **must not be modified while the `Lod` exists**: changing a mapped file is
+    /// undefined behaviour (the same caveat as ripgrep's memory maps). When that cannot be
+    /// promised, use `Lod::from_bytes(std::fs::read(path)?)`.
+    ///
+    /// # Errors
+    /// An I/O error (as [`DecodeErrorKind::Truncated`] at offset 0 when the file cannot be
+    /// mapped is not used: I/O errors are returned as `std::io::Error` inside
+    /// [`OpenError`]), or a decode error.
+    pub fn open(path: impl AsRef<Path>) -> Result<Lod, OpenError> {
+        let f = std::fs::File::open(path.as_ref()).map_err(OpenError::Io)?;
+        let m = mmap::Mapped::new(&f).map_err(OpenError::Io)?;
+        Self::with_source(Source::Mapped(m), &DecodeLimits::default()).map_err(OpenError::Decode)
+    }
+
+    fn with_source(data: Source, limits: &DecodeLimits) -> Result<Lod, DecodeError> {
+        let mut sc = scan::Scan::default();
+        sc.advance(&data, true, limits)?;
+        Self::from_scan(data, sc)
+    }
+
+    fn from_scan(data: Source, sc: scan::Scan) -> Result<Lod, DecodeError> {
+        let (Some(header), Some(mut mesh)) = (sc.header, sc.base) else {
+            return Err(DecodeError {
+                offset: 0,
+                kind: DecodeErrorKind::Truncated { what: "base mesh", needed: 1, left: 0 },
+            });
+        };
+        mesh.touch_all();
+        let n = sc.index.len();
+        Ok(Lod {
+            available: if sc.complete { n } else { 0 },
+            data,
+            header,
+            validated: vec![0; n],
+            index: sc.index,
+            levels: sc.levels,
+            chunks_at: sc.chunks_at,
+            mesh,
+            parsed: Parsed::default(),
+            parsed_chunk: None,
+            zbuf: Vec::new(),
+            zstd: None,
+        })
+    }
+
+    /// The header.
+    #[must_use]
+    pub fn header(&self) -> &Header {
+        &self.header
+    }
+
+    /// The chunk index.
+    #[must_use]
+    pub fn chunks(&self) -> &[ChunkEntry] {
+        &self.index
+    }
+
+    /// The level table: `(quads, error estimate)` from the base to the full level.
+    #[must_use]
+    pub fn levels(&self) -> &[(u32, f32)] {
+        &self.levels
+    }
+
+    /// The quantization grid.
+    #[must_use]
+    pub fn quant(&self) -> &Quant {
+        &self.header.quant
+    }
+
+    /// Quads of the current level.
+    #[must_use]
+    pub fn quad_count(&self) -> usize {
+        self.mesh.face_count() as usize
+    }
+
+    /// Vertices of the current level.
+    #[must_use]
+    pub fn vertex_count(&self) -> usize {
+        self.mesh.vertex_count() as usize
+    }
+
+    /// Quads of the coarsest level.
+    #[must_use]
+    pub fn base_quads(&self) -> usize {
+        self.header.quads_base as usize
+    }
+
+    /// Quads of the full level.
+    #[must_use]
+    pub fn full_quads(&self) -> usize {
+        self.header.quads_full as usize
+    }
+
+    /// The finest level whose records are all present (the full level, except in a stream).
+    #[must_use]
+    pub fn available_quads(&self) -> usize {
+        if self.available == 0 {
+            self.base_quads()
+        } else {
+            self.index[self.available - 1].quads_end as usize
+        }
+    }
+
+    /// The error estimate of level `n` (spec §11): the estimate of the finest table entry at
+    /// or below `n`, in model units. 0 at the full level.
+    #[must_use]
+    pub fn error_at(&self, n: usize) -> f32 {
+        self.levels.iter().rev().find(|l| l.0 as usize <= n).map_or(self.levels.first().map_or(0.0, |l| l.1), |l| l.1)
+    }
+
+    /// The coarsest quad count whose error estimate is at most `e` (model units; divide a
+    /// pixel tolerance by the projection scale at the object's distance). `e < 0` gives the
+    /// full level.
+    #[must_use]
+    pub fn level_for_error(&self, e: f32) -> usize {
+        self.levels.iter().find(|l| l.1 <= e).map_or(self.full_quads(), |l| l.0 as usize)
+    }
+
+    /// Grid positions of the current level's vertices.
+    #[must_use]
+    pub fn positions_raw(&self) -> &[[i32; 3]] {
+        &self.mesh.pos
+    }
+
+    /// Position of vertex `v` in model units (spec §6).
+    ///
+    /// # Panics
+    /// If `v` is not a vertex of the current level.
+    #[must_use]
+    pub fn position_f32(&self, v: u32) -> [f32; 3] {
+        self.header.quant.dequantize_f32(self.mesh.pos[v as usize])
+    }
+
+    /// Positions of the current level in model units.
+    #[must_use]
+    pub fn positions_f32(&self) -> Vec<[f32; 3]> {
+        self.mesh.pos.iter().map(|&q| self.header.quant.dequantize_f32(q)).collect()
+    }
+
+    /// Quads of the current level (four vertex ids each, counter-clockwise).
+    #[must_use]
+    pub fn quads(&self) -> &[[u32; 4]] {
+        self.mesh.corners.as_chunks::<4>().0
+    }
+
+    /// A triangle index buffer of the current level: quad `f` gives triangles `2f` and
+    /// `2f + 1`, split on its shorter diagonal (ties: the `0-2` diagonal), measured on the
+    /// grid positions exactly.
+    #[must_use]
+    pub fn triangles(&self) -> Vec<[u32; 3]> {
+        let mut out = Vec::with_capacity(2 * self.quad_count());
+        self.write_triangles(0..self.quad_count() as u32, &mut out);
+        out
+    }
+
+    /// Appends the triangles of faces `faces` (see [`Self::triangles`]) to `out`: with
+    /// [`Self::take_changes`] a renderer rewrites only the changed part of its buffer.
+    ///
+    /// # Panics
+    /// If `faces` is past the current quad count.
+    pub fn write_triangles(&self, faces: Range<u32>, out: &mut Vec<[u32; 3]>) {
+        let d2 = |a: u32, b: u32| {
+            let (p, q) = (self.mesh.pos[a as usize], self.mesh.pos[b as usize]);
+            (0..3).map(|i| (p[i] as i64 - q[i] as i64).pow(2)).sum::<i64>()
+        };
+        for q in &self.quads()[faces.start as usize..faces.end as usize] {
+            if d2(q[0], q[2]) <= d2(q[1], q[3]) {
+                out.extend([[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
+            } else {
+                out.extend([[q[0], q[1], q[3]], [q[1], q[2], q[3]]]);
+            }
+        }
+    }
+
+    /// Vertex and face ranges changed since the last call (or since opening).
+    pub fn take_changes(&mut self) -> Changes {
+        let (vertices, faces) = self.mesh.take_changes();
+        Changes { vertices, faces }
+    }
+
+    /// The current level as a [`QuadMesh`] with dequantized positions.
+    ///
+    /// # Errors
+    /// Never for a level this reader produced (every level is checked); the `Result` is the
+    /// mesh constructor's.
+    pub fn to_quad_mesh(&self) -> Result<QuadMesh, crate::MeshError> {
+        let p = self.mesh.pos.iter().map(|&q| self.header.quant.dequantize(q)).collect();
+        QuadMesh::from_faces(p, self.quads())
+    }
+
+    /// Moves to the level with `n` quads, refining or coarsening through the records in
+    /// between. O(records crossed) plus, per chunk entered, its decompression.
+    ///
+    /// # Errors
+    /// `n` outside `[base, available]` (as [`DecodeErrorKind::OutOfRange`] at offset 0), or a
+    /// record that is malformed or would leave an invalid mesh; the reader then stays at the
+    /// last valid level before it.
+    pub fn set_quad_count(&mut self, n: usize) -> Result<(), DecodeError> {
+        if n < self.base_quads() || n > self.available_quads() {
+            return Err(DecodeError {
+                offset: 0,
+                kind: DecodeErrorKind::OutOfRange {
+                    what: "quad count",
+                    value: n as u64,
+                    max: self.available_quads() as u64,
+                },
+            });
+        }
+        let n = n as u32;
+        while self.mesh.face_count() < n {
+            self.step(true)?;
+        }
+        while self.mesh.face_count() > n {
+            self.step(false)?;
+        }
+        Ok(())
+    }
+
+    /// Quad count at the start of chunk `c`.
+    fn chunk_start(&self, c: usize) -> u32 {
+        if c == 0 {
+            self.header.quads_base
+        } else {
+            self.index[c - 1].quads_end
+        }
+    }
+
+    fn chunk_vertices_start(&self, c: usize) -> u32 {
+        if c == 0 {
+            self.header.vertices_base
+        } else {
+            self.index[c - 1].vertices_end
+        }
+    }
+
+    /// Makes `parsed` hold chunk `c`.
+    fn load(&mut self, c: usize) -> Result<(), DecodeError> {
+        if self.parsed_chunk == Some(c) {
+            return Ok(());
+        }
+        let e = self.index[c];
+        let at = self.chunks_at + e.offset;
+        let src = &self.data[at as usize..(at + e.compressed_len as u64) as usize];
+        if self.validated[c] == 0 {
+            let found = crate::format::crc32(src);
+            if found != e.crc {
+                return Err(DecodeError {
+                    offset: at,
+                    kind: DecodeErrorKind::ChecksumMismatch { what: format!("chunk {c}"), found, expected: e.crc },
+                });
+            }
+        }
+        if self.zstd.is_none() {
+            let d = zstd::bulk::Decompressor::new().map_err(|x| DecodeError {
+                offset: at,
+                kind: DecodeErrorKind::Decompress {
+                    what: format!("chunk {c}"),
+                    expected: e.decompressed_len as u64,
+                    detail: x.to_string(),
+                },
+            })?;
+            self.zstd = Some(Zstd(d));
+        }
+        let Some(Zstd(d)) = self.zstd.as_mut() else { unreachable!("set above") };
+        self.parsed_chunk = None;
+        scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format!("chunk {c}"), at)?;
+        let start = (self.chunk_vertices_start(c), self.chunk_start(c));
+        parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), &mut self.parsed)?;
+        if self.parsed.records.len() != e.records as usize {
+            return Err(DecodeError {
+                offset: at,
+                kind: DecodeErrorKind::Mismatch {
+                    what: "chunk records",
+                    found: self.parsed.records.len() as u64,
+                    expected: e.records as u64,
+                },
+            });
+        }
+        self.parsed_chunk = Some(c);
+        Ok(())
+    }
+
+    /// One level up (`refine`) or down.
+    fn step(&mut self, refine: bool) -> Result<(), DecodeError> {
+        let q = self.mesh.face_count();
+        // the chunk holding the transition q -> q + 1 (refining) or q - 1 -> q
+        let key = if refine { q } else { q - 1 };
+        let c = self.index.partition_point(|e| e.quads_end <= key);
+        self.load(c)?;
+        let t = (key - self.chunk_start(c)) as usize;
+        let (a, b) = (self.parsed.transitions[t] as usize, self.parsed.transitions[t + 1] as usize);
+        let s = coarse_step(self.header.step_full, self.header.quads_full, key);
+        let at = self.chunks_at + self.index[c].offset;
+        let fault = |i: usize, fault| DecodeError {
+            offset: at,
+            kind: DecodeErrorKind::BadRecord { chunk: c as u32, record: i as u32, fault },
+        };
+        if refine {
+            let validate = t as u32 >= self.validated[c];
+            for i in a..b {
+                let r = self.parsed.records[i];
+                if let Err(f) = self.mesh.refine(&r, &self.parsed.moves, s, validate) {
+                    // undo the records of this transition already applied
+                    for j in (a..i).rev() {
+                        let r = self.parsed.records[j];
+                        let _ = self.mesh.coarsen(&r, &self.parsed.moves, s);
+                    }
+                    return Err(fault(i, f));
+                }
+            }
+            if validate {
+                self.validated[c] = t as u32 + 1;
+            }
+        } else {
+            for i in (a..b).rev() {
+                let r: Record = self.parsed.records[i];
+                self.mesh.coarsen(&r, &self.parsed.moves, s).map_err(|f| fault(i, f))?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Why [`Lod::open`] failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum OpenError {
+    /// The file could not be opened or mapped.
+    #[error(transparent)]
+    Io(std::io::Error),
+    /// The file is not a valid `.qlod` file.
+    #[error(transparent)]
+    Decode(DecodeError),
+}

@@ -1,0 +1,1 @@
+//! Hostile files: truncations, bit flips, wrong versions, huge counts.
