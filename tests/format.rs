@@ -202,7 +202,8 @@ fn stream_in_pieces_matches_from_bytes() {
             avail = a;
             if base_seen_at.is_none() && s.lod().is_some() {
                 base_seen_at = Some(i * piece);
-                assert_eq!(s.lod().unwrap().quad_count(), s.lod().unwrap().base_quads());
+                let l = s.lod().unwrap();
+                assert!(l.quad_count() >= l.base_quads() && l.quad_count() == l.available_quads());
             }
         }
         assert!(base_seen_at.unwrap() < baked.bytes.len() / 2 || piece >= baked.bytes.len());

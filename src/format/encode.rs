@@ -50,7 +50,7 @@ fn bincode_len(r: &Record, moves: &[Move]) -> usize {
                     .sum::<usize>()
         }
         Record::Split(s) => {
-            2 + b(s.k as u64) + b(s.sel as u64) + s3(s.r) + s3(s.res) + if s.form.dangling() { s3(s.dres) } else { 0 }
+            2 + b(s.k as u64) + b(s.sel as u64) + s3(s.r) + s3(s.res) + if s.dangling() { s3(s.dres) } else { 0 }
         }
         Record::VertexRotation { v } => 1 + b(v as u64),
         Record::EdgeRotation { face, .. } => 1 + b(face as u64),
@@ -198,12 +198,16 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
         let (b, d) = (if bd { NONE } else { vmap[b0 as usize] }, if dd { NONE } else { vmap[d0 as usize] });
         let val = mesh.corners_of_count(k);
         let out_b = if b == NONE { NONE } else { mesh.corner_with_out(k, b) };
-        let (form, start) = match (bd, dd) {
+        // is the fine edge gone-d (gone-b) shared with a renamed face?
+        let d_inside = !dd && t.renamed.iter().any(|(_, q)| (0..4).any(|i| q[i] == d0 && q[(i + 1) % 4] == t.gone));
+        let (form, start, side_exists) = match (bd, dd) {
             (true, true) => return Err(internal(n, "collapse of an isolated quad".into())),
-            (true, false) => (Form::BorderCount, mesh.out_border_corner(k)),
-            (false, true) => (Form::FaceBorder, out_b),
-            (false, false) if out_b == NONE => (Form::Gap, NONE),
-            _ => (Form::FaceCount, out_b),
+            (true, false) => (Form::BorderCount, mesh.out_border_corner(k), false),
+            (false, true) => (Form::FaceBorder, out_b, false),
+            (false, false) if t.renamed.is_empty() => (Form::Gap, NONE, false),
+            (false, false) if out_b == NONE => (Form::BorderCount, mesh.out_border_corner(k), true),
+            (false, false) if !d_inside => (Form::FaceBorder, out_b, true),
+            _ => (Form::FaceCount, out_b, false),
         };
         let sel = if form == Form::Gap {
             0
@@ -227,6 +231,7 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
             rot: ((4 - ik) % 4) as u8,
             parity: 0,
             then_rotate,
+            side_exists,
             mode: PosMode::Mid,
             r: t.r,
             res: [0; 3],

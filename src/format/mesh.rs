@@ -266,10 +266,28 @@ impl LevelMesh {
         c
     }
 
+    /// The corner of `v` whose incoming edge starts at `w`, or `NONE`.
+    pub fn corner_with_inn(&self, v: u32, w: u32) -> u32 {
+        let mut c = self.head[v as usize];
+        while c != NONE && self.inn(c) != w {
+            c = self.link[c as usize];
+        }
+        c
+    }
+
     /// The corner of `v` on its outgoing border edge, or `NONE`.
     pub fn out_border_corner(&self, v: u32) -> u32 {
         let mut c = self.head[v as usize];
         while c != NONE && self.pred(c) != NONE {
+            c = self.link[c as usize];
+        }
+        c
+    }
+
+    /// The corner of `v` on its incoming border edge, or `NONE`.
+    pub fn in_border_corner(&self, v: u32) -> u32 {
+        let mut c = self.head[v as usize];
+        while c != NONE && self.succ(c) != NONE {
             c = self.link[c as usize];
         }
         c
@@ -358,8 +376,8 @@ impl LevelMesh {
             return Err(RecordFault::Valence { vertex: k, valence: val, limit: MAX_VALENCE as u32 });
         }
         let bad_fan = |index, count| RecordFault::BadFan { vertex: k, faces: val, index, count };
-        let out_border = || cs.iter().copied().find(|&c| self.pred(c) == NONE);
-        let in_border = || cs.iter().copied().find(|&c| self.succ(c) == NONE);
+        let out_border = || Some(self.out_border_corner(k)).filter(|&c| c != NONE);
+        let in_border = || Some(self.in_border_corner(k)).filter(|&c| c != NONE);
         let (start, count) = match s.form {
             Form::FaceCount => {
                 let (j, n) = (s.sel / (val + 1), s.sel % (val + 1));
@@ -418,13 +436,22 @@ impl LevelMesh {
             cs.push(c);
             last = c;
         }
-        let b = if s.form == Form::BorderCount { NONE } else { self.out(first) };
-        let d = if s.form == Form::FaceBorder { NONE } else { self.inn(last) };
-        if b == d {
+        let side = |c: Option<u32>| c.ok_or(RecordFault::Border { vertex: k });
+        let b = match (s.form, s.side_exists) {
+            (Form::BorderCount, false) => NONE,
+            (Form::BorderCount, true) => self.inn(side(in_border())?),
+            _ => self.out(first),
+        };
+        let d = match (s.form, s.side_exists) {
+            (Form::FaceBorder, false) => NONE,
+            (Form::FaceBorder, true) => self.out(side(out_border())?),
+            _ => self.inn(last),
+        };
+        if b == d || b == k || d == k {
             return Err(RecordFault::RepeatedCorner { face: NONE, vertex: b });
         }
-        let x = if b == NONE { NONE } else { self.pred(first) };
-        let z = if d == NONE { NONE } else { self.succ(last) };
+        let x = if b == NONE { NONE } else { self.corner_with_inn(k, b) };
+        let z = if d == NONE { NONE } else { self.corner_with_out(k, d) };
         Ok((b, d, x, z))
     }
 
@@ -458,7 +485,7 @@ impl LevelMesh {
         let kc = self.pos[k as usize];
         let base = add_steps(kc, [-s.r[0], -s.r[1], -s.r[2]], step_n);
         let vnew = self.vertex_count();
-        let dang = if s.form.dangling() { vnew + 1 } else { NONE };
+        let dang = if s.dangling() { vnew + 1 } else { NONE };
         let (kf, vf) = match s.mode {
             PosMode::Mid => {
                 let kf = self.predict_k(x, z, base);
@@ -543,7 +570,7 @@ impl LevelMesh {
             self.rotate_vertex(k, true, false)?;
         }
         let f = self.face_count() - 1;
-        let vnew = self.vertex_count() - 1 - s.form.dangling() as u32;
+        let vnew = self.vertex_count() - 1 - s.dangling() as u32;
         let mut cs = std::mem::take(&mut self.scratch);
         self.corners_of(vnew, &mut cs);
         for &c in &cs {
@@ -559,7 +586,7 @@ impl LevelMesh {
         };
         let kc = [base[0] + s.r[0] as i64 * step_n, base[1] + s.r[1] as i64 * step_n, base[2] + s.r[2] as i64 * step_n];
         self.pop_face();
-        if s.form.dangling() {
+        if s.dangling() {
             self.pop_vertex();
         }
         self.pop_vertex();

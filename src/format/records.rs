@@ -31,8 +31,8 @@ pub(crate) enum Form {
 }
 
 impl Form {
-    /// True if the split adds a dangling border corner.
-    pub fn dangling(self) -> bool {
+    /// True for the forms with one side on the border.
+    pub fn border_side(self) -> bool {
         matches!(self, Form::BorderCount | Form::FaceBorder)
     }
 }
@@ -65,6 +65,9 @@ pub(crate) struct Split {
     pub parity: u8,
     /// Un-rotate around `k` after the split (an edge collapse).
     pub then_rotate: bool,
+    /// Border-side forms: the border-side corner is an existing vertex (`k`'s border
+    /// neighbour) rather than a new dangling one.
+    pub side_exists: bool,
     /// Placement.
     pub mode: PosMode,
     /// Coarse offset of `k`, in coarse steps.
@@ -73,6 +76,13 @@ pub(crate) struct Split {
     pub res: [i32; 3],
     /// Residual of the dangling corner (dangling forms only).
     pub dres: [i32; 3],
+}
+
+impl Split {
+    /// True if the split adds a dangling border corner (vertex `v + 1`).
+    pub fn dangling(&self) -> bool {
+        self.form.border_side() && !self.side_exists
+    }
 }
 
 /// Edge rotation direction on disk.
@@ -149,7 +159,7 @@ pub(crate) fn encode(out: &mut Vec<u8>, r: &Record, moves: &[Move], v: u32, f: u
             }
         }
         Record::Split(s) => {
-            out.push(KIND_SPLIT | (s.mode as u8) << 2 | (s.form as u8) << 4 | (s.then_rotate as u8) << 6);
+            out.push(KIND_SPLIT | (s.mode as u8) << 2 | (s.form as u8) << 4 | (s.then_rotate as u8) << 6 | (s.side_exists as u8) << 7);
             out.push(s.rot | s.parity << 2);
             put_id(out, s.k, id_width(v));
             if s.form != Form::Gap {
@@ -158,7 +168,7 @@ pub(crate) fn encode(out: &mut Vec<u8>, r: &Record, moves: &[Move], v: u32, f: u
             for a in s.r.into_iter().chain(s.res) {
                 put_svarint(out, a as i64);
             }
-            if s.form.dangling() {
+            if s.dangling() {
                 for a in s.dres {
                     put_svarint(out, a as i64);
                 }
@@ -245,7 +255,7 @@ pub(crate) fn parse(
                     2 => Form::FaceBorder,
                     _ => Form::Gap,
                 };
-                if op & 0x80 != 0 {
+                if op & 0x80 != 0 && !form.border_side() {
                     return Err(bad(i, RecordFault::UnknownOpcode(op)));
                 }
                 if have_split {
@@ -265,6 +275,7 @@ pub(crate) fn parse(
                     rot: b & 3,
                     parity: (b >> 2) & 7,
                     then_rotate: op & 0x40 != 0,
+                    side_exists: op & 0x80 != 0,
                     mode,
                     r: [0; 3],
                     res: [0; 3],
@@ -276,12 +287,12 @@ pub(crate) fn parse(
                 for a in 0..3 {
                     s.res[a] = c.svarint("split residual")?;
                 }
-                if form.dangling() {
+                if s.dangling() {
                     for a in 0..3 {
                         s.dres[a] = c.svarint("dangling residual")?;
                     }
                 }
-                let add = 1 + form.dangling() as u32;
+                let add = 1 + s.dangling() as u32;
                 if v.checked_add(add).is_none_or(|x| x > v_end) || f >= f_end {
                     return Err(bad(i, RecordFault::CountMismatch { quads: f + 1, vertices: v.saturating_add(add) }));
                 }
