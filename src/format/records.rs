@@ -159,7 +159,13 @@ pub(crate) fn encode(out: &mut Vec<u8>, r: &Record, moves: &[Move], v: u32, f: u
             }
         }
         Record::Split(s) => {
-            out.push(KIND_SPLIT | (s.mode as u8) << 2 | (s.form as u8) << 4 | (s.then_rotate as u8) << 6 | (s.side_exists as u8) << 7);
+            out.push(
+                KIND_SPLIT
+                    | (s.mode as u8) << 2
+                    | (s.form as u8) << 4
+                    | (s.then_rotate as u8) << 6
+                    | (s.side_exists as u8) << 7,
+            );
             out.push(s.rot | s.parity << 2);
             put_id(out, s.k, id_width(v));
             if s.form != Form::Gap {

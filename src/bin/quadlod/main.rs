@@ -6,6 +6,7 @@ mod convert;
 mod load;
 mod output;
 mod progress;
+mod qlod;
 mod render;
 mod simplify;
 mod stats;
@@ -78,6 +79,27 @@ enum Command {
     ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
     #[command(verbatim_doc_comment)]
     Simplify(simplify::Args),
+    /// Bake a mesh into a progressive .qlod file holding every level of detail.
+    ///
+    /// Runs the tri-to-quad conversion if needed and the full simplification down to the
+    /// base level; every level in between is recorded so readers can pick any quad count.
+    /// Vertices of level n stay within TOLERANCE x mu(n) of the simplifier's positions
+    /// (mu(n) = sqrt(area / n)).
+    ///
+    /// Examples:
+    ///   quadlod bake bunny.obj -o bunny.qlod
+    ///   quadlod bake spot_quad.obj -o spot.qlod --base-quads 100 --tolerance 0.1
+    #[command(verbatim_doc_comment)]
+    Bake(qlod::BakeArgs),
+    /// Write one level of a .qlod file as a mesh.
+    ///
+    /// Examples:
+    ///   quadlod extract bunny.qlod --quads 5000 -o bunny5k.obj
+    ///   quadlod extract bunny.qlod --error 0.001 -o bunny.ply
+    #[command(verbatim_doc_comment)]
+    Extract(qlod::ExtractArgs),
+    /// Print a .qlod file's header, counts, chunk table and size breakdown.
+    Info(qlod::InfoArgs),
 }
 
 fn main() -> ExitCode {
@@ -96,6 +118,9 @@ fn main() -> ExitCode {
         Some(Command::Render(args)) => render::run(args, ctx.quiet),
         Some(Command::Convert(args)) => convert::run(&args, &ctx),
         Some(Command::Simplify(args)) => simplify::run(&args, &ctx),
+        Some(Command::Bake(args)) => qlod::bake(&args, &ctx),
+        Some(Command::Extract(args)) => qlod::extract(&args),
+        Some(Command::Info(args)) => qlod::info(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

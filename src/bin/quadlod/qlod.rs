@@ -1,0 +1,228 @@
+//! `quadlod bake | extract | info`: the progressive `.qlod` format.
+
+use crate::load::load_quads;
+use crate::output::{check_distinct, check_output, thousands};
+use crate::progress::Ctx;
+use anyhow::{bail, Context};
+use quadlod::format::{bake_to_file, BakeOptions};
+use quadlod::io::{self, WriteOptions};
+use quadlod::lod::Lod;
+use quadlod::simplify::Phase;
+use quadlod::RepairOptions;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Arguments of `quadlod bake`.
+#[derive(clap::Args, Debug)]
+pub struct BakeArgs {
+    /// Input mesh (.obj, .ply, .off, .gltf, .glb): quads, or triangles converted to quads
+    /// first (paper Sec. 6).
+    pub input: PathBuf,
+    /// Output .qlod file (written atomically, never over the input).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Quads of the base (coarsest) level. Default: as coarse as the simplifier goes while
+    /// every level stays a valid quad mesh (a closed genus-0 mesh can end at a few quads).
+    #[arg(long, value_name = "N")]
+    pub base_quads: Option<usize>,
+    /// How far a vertex of level n may be from the simplifier's position, as a fraction of
+    /// mu(n) = sqrt(area / n). Larger: smaller file.
+    #[arg(long, default_value_t = BakeOptions::default().tolerance_rel_mu, value_name = "R")]
+    pub tolerance: f64,
+    /// Quantization bits per axis (8 to 24).
+    #[arg(long, default_value_t = BakeOptions::default().bits_per_axis, value_name = "B")]
+    pub bits: u8,
+    /// Records per chunk (chunks are compressed and checksummed independently).
+    #[arg(long, default_value_t = BakeOptions::default().chunk_records, value_name = "K")]
+    pub chunk_records: u32,
+    /// zstd level (1 to 22).
+    #[arg(long, default_value_t = BakeOptions::default().zstd_level, value_name = "L")]
+    pub zstd_level: i32,
+    /// Apply no input repairs (any defect is an error).
+    #[arg(long)]
+    pub no_repair: bool,
+}
+
+/// Arguments of `quadlod extract`.
+#[derive(clap::Args, Debug)]
+pub struct ExtractArgs {
+    /// The .qlod file.
+    pub input: PathBuf,
+    /// Quad count of the level (from the base to the full level; clamped into that range).
+    #[arg(long, value_name = "N", conflicts_with = "error")]
+    pub quads: Option<usize>,
+    /// Instead of --quads: the coarsest level whose error estimate is at most E (model
+    /// units).
+    #[arg(long, value_name = "E")]
+    pub error: Option<f32>,
+    /// Output mesh (.obj, .ply or .off).
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+/// Arguments of `quadlod info`.
+#[derive(clap::Args, Debug)]
+pub struct InfoArgs {
+    /// The .qlod file.
+    pub input: PathBuf,
+    /// Also refine base -> full and coarsen back, and print the time.
+    #[arg(long)]
+    pub check: bool,
+}
+
+/// `quadlod bake`.
+pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
+    if args.output.extension().and_then(|e| e.to_str()) != Some("qlod") {
+        bail!("{}: the output extension must be .qlod", args.output.display());
+    }
+    check_distinct(&args.input, &args.output)?;
+    let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
+    let loaded = load_quads(&args.input, &repairs, ctx)?;
+    let opts = BakeOptions {
+        base_quads: args.base_quads,
+        tolerance_rel_mu: args.tolerance,
+        bits_per_axis: args.bits,
+        chunk_records: args.chunk_records,
+        zstd_level: args.zstd_level,
+        ..BakeOptions::default()
+    };
+    let t0 = Instant::now();
+    let bar = ctx.bar(1, "smoothing");
+    let mut phase = None;
+    let mut on_progress = |p: quadlod::simplify::Progress| {
+        if phase != Some(p.phase) {
+            phase = Some(p.phase);
+            bar.set_message(match p.phase {
+                Phase::InitialSmoothing => "smoothing",
+                Phase::Simplifying => "simplifying",
+                Phase::FinalSmoothing => "final smoothing",
+            });
+            bar.set_position(0);
+        }
+        bar.set_length(p.total.max(1));
+        bar.set_position(p.done);
+    };
+    let r = bake_to_file(&args.output, &loaded.quads, loaded.reference.as_ref(), &opts, Some(&mut on_progress))
+        .with_context(|| format!("{}: cannot bake", args.input.display()))?;
+    bar.finish_and_clear();
+    eprintln!(
+        "{}: {} -> {} quads, {} bytes ({:.2} bytes/quad) in {:.2} s",
+        args.output.display(),
+        thousands(r.quads_full),
+        thousands(r.quads_base),
+        thousands(r.file_bytes),
+        r.file_bytes as f64 / r.quads_full as f64,
+        t0.elapsed().as_secs_f64()
+    );
+    let rb = &r.records;
+    eprintln!(
+        "  records: {} splits ({:.1} B), {} moves in {} batches ({:.1} B/move), {} rotations; raw {} B -> {} B compressed",
+        thousands(rb.split_count as usize),
+        rb.splits as f64 / rb.split_count.max(1) as f64,
+        thousands(rb.move_count as usize),
+        thousands(rb.move_batches as usize),
+        rb.moves as f64 / rb.move_count.max(1) as f64,
+        thousands((rb.vertex_rotation_count + rb.edge_rotation_count) as usize),
+        thousands(rb.raw as usize),
+        thousands(r.chunk_bytes)
+    );
+    eprintln!(
+        "  max deviation from the simplifier {:.3} mu(n) (tolerance {}), {} of {} log moves kept",
+        r.max_deviation_rel_mu,
+        r.tolerance_rel_mu,
+        thousands(rb.move_count as usize),
+        thousands(r.log_moves as usize)
+    );
+    Ok(())
+}
+
+/// `quadlod extract`.
+pub fn extract(args: &ExtractArgs) -> anyhow::Result<()> {
+    check_output(&args.input, &args.output)?;
+    let mut lod = Lod::open(&args.input).with_context(|| format!("{}", args.input.display()))?;
+    let n = match (args.quads, args.error) {
+        (Some(n), _) => n.clamp(lod.base_quads(), lod.full_quads()),
+        (None, Some(e)) => lod.level_for_error(e),
+        (None, None) => lod.full_quads(),
+    };
+    lod.set_quad_count(n).with_context(|| format!("{}", args.input.display()))?;
+    let m = lod.to_quad_mesh()?;
+    io::write_mesh(&args.output, &m.to_poly(), &WriteOptions::default())?;
+    eprintln!(
+        "{}: level {} ({} vertices, error estimate {:.4e})",
+        args.output.display(),
+        thousands(n),
+        thousands(m.vertex_count()),
+        lod.error_at(n)
+    );
+    Ok(())
+}
+
+/// `quadlod info`.
+pub fn info(args: &InfoArgs) -> anyhow::Result<()> {
+    let bytes = std::fs::read(&args.input).with_context(|| format!("{}", args.input.display()))?;
+    let size = bytes.len();
+    let mut lod = Lod::from_bytes(bytes).with_context(|| format!("{}", args.input.display()))?;
+    let h = *lod.header();
+    println!(
+        "{}: qlod {}.{}, {} bytes",
+        args.input.display(),
+        quadlod::format::VERSION_MAJOR,
+        h.version_minor,
+        thousands(size)
+    );
+    println!("  quads     {} (full) .. {} (base)", thousands(h.quads_full as usize), thousands(h.quads_base as usize));
+    println!("  vertices  {} .. {}", thousands(h.vertices_full as usize), thousands(h.vertices_base as usize));
+    println!(
+        "  grid      {} bits per axis, cell {:.4e}, origin ({:.4}, {:.4}, {:.4})",
+        h.quant.bits, h.quant.cell, h.quant.origin[0], h.quant.origin[1], h.quant.origin[2]
+    );
+    println!("  baked     tolerance {} mu(n), coarse step {} cells at the full level", h.tolerance_rel_mu, h.step_full);
+    let chunks = lod.chunks().to_vec();
+    let cbytes: u64 = chunks.iter().map(|c| c.compressed_len as u64).sum();
+    let records: u64 = chunks.iter().map(|c| c.records as u64).sum();
+    println!(
+        "  sizes     chunks {} B ({:.1}%), {} records, {:.2} B/level",
+        thousands(cbytes as usize),
+        100.0 * cbytes as f64 / size as f64,
+        thousands(records as usize),
+        cbytes as f64 / (h.quads_full - h.quads_base).max(1) as f64
+    );
+    println!("  chunk   offset  compressed  raw      records  quads_end  error_end    crc32");
+    for (i, c) in chunks.iter().enumerate() {
+        println!(
+            "  {i:5}  {:7}  {:10}  {:7}  {:7}  {:9}  {:.3e}  {:08x}",
+            c.offset, c.compressed_len, c.decompressed_len, c.records, c.quads_end, c.error_end, c.crc
+        );
+    }
+    let levels = lod.levels();
+    println!(
+        "  error estimates ({} levels): {}",
+        levels.len(),
+        levels
+            .iter()
+            .step_by((levels.len() / 8).max(1))
+            .map(|(q, e)| format!("{q}: {e:.2e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if args.check {
+        let t = Instant::now();
+        lod.set_quad_count(lod.full_quads())?;
+        let first = t.elapsed();
+        let t = Instant::now();
+        lod.set_quad_count(lod.base_quads())?;
+        let down = t.elapsed();
+        let t = Instant::now();
+        lod.set_quad_count(lod.full_quads())?;
+        let up = t.elapsed();
+        println!(
+            "  check     first refine (validating) {:.2} ms, coarsen {:.2} ms, refine {:.2} ms ({:.1}M records/s)",
+            first.as_secs_f64() * 1e3,
+            down.as_secs_f64() * 1e3,
+            up.as_secs_f64() * 1e3,
+            records as f64 / up.as_secs_f64() / 1e6
+        );
+    }
+    Ok(())
+}
