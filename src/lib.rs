@@ -19,7 +19,9 @@
 #![deny(unsafe_code)]
 
 pub mod features;
+pub mod format;
 pub mod io;
+pub mod lod;
 pub mod mesh;
 pub mod metrics;
 pub mod oplog;
