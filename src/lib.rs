@@ -33,3 +33,8 @@ pub mod validate;
 
 pub use mesh::{MeshError, PolyMesh, QuadMesh, TriMesh};
 pub use validate::{validate, Repair, RepairOptions, RepairReport, ValidMesh, Validated};
+
+/// The README's code blocks, compiled as doctests so that they stay true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

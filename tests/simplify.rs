@@ -98,7 +98,8 @@ fn pillow_corner_doublets_are_kept_on_request() {
     let (s, _) = run(&m0, Target::Quads(60), keep);
     assert_eq!(s.report().doublets_removed, 0);
     let out = s.mesh();
-    assert_eq!(doublets(&out), 4, "the corner doublets did not survive");
+    // the four corners survive; kept doublets that the operations create stay as well
+    assert!(doublets(&out) >= 4, "the corner doublets did not survive");
     // (they may slide along the seam: smoothing does not hold a doublet at the corner)
     let (t, _) = run(&m0, Target::Quads(60), Options::default());
     assert!(t.report().doublets_removed >= 4);

@@ -1,11 +1,13 @@
 //! `quadlod demo` (also what `quadlod` does without a subcommand): the main job on the
-//! embedded default mesh, Keenan Crane's Spot (public domain, see data/README.md).
+//! embedded default mesh, Keenan Crane's Spot (public domain, see data/README.md): bake it
+//! into a progressive `.qlod` file, print the file's `info`, read a few levels back out of
+//! the file and print their Table 1 metrics, and write those levels and a picture.
 
 use crate::progress::Ctx;
 use anyhow::Context;
 use quadlod::io::{self, Format};
-use quadlod::oplog::NullSink;
-use quadlod::simplify::{Options, Simplifier, Target};
+use quadlod::format::{bake_to_file, BakeOptions};
+use quadlod::lod::Lod;
 use std::path::PathBuf;
 
 /// The embedded mesh (binary PLY, 2,928 quads).
@@ -29,7 +31,7 @@ impl Args {
     }
 }
 
-/// Quad counts shown (besides the full mesh).
+/// Quad counts shown besides the full and the base level.
 const LEVELS: [usize; 4] = [1000, 300, 100, 40];
 
 /// Runs the demo.
@@ -39,15 +41,36 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let checked = quadlod::validate(&poly, &quadlod::RepairOptions::default())?;
     let quadlod::ValidMesh::Quad(m0) = checked.mesh else { anyhow::bail!("embedded mesh is not a quad mesh") };
     println!("quadlod demo: Spot (Keenan Crane, public domain), {} quads, {} vertices", m0.quad_count(), m0.vertex_count());
-    let mut s = Simplifier::new(&m0, None, Options::default())?;
-    let mut levels = vec![("spot".to_string(), m0.clone())];
-    let bar = ctx.bar(LEVELS.len() as u64, "simplifying");
-    for n in LEVELS {
-        s.run(Target::Quads(n), &mut NullSink, None);
-        levels.push((format!("spot {n}"), s.mesh()));
-        bar.inc(1);
-    }
+    let qlod = args.out.join("spot.qlod");
+    let bar = ctx.bar(1, "baking");
+    let mut on_progress = |p: quadlod::simplify::Progress| {
+        bar.set_length(p.total.max(1));
+        bar.set_position(p.done);
+    };
+    let t = std::time::Instant::now();
+    let r = bake_to_file(&qlod, &m0, None, &BakeOptions::default(), Some(&mut on_progress))?;
     bar.finish_and_clear();
+    println!(
+        "baked {} -> {} quads into {} ({} bytes) in {:.2} s",
+        r.quads_full,
+        r.quads_base,
+        qlod.display(),
+        r.file_bytes,
+        t.elapsed().as_secs_f64()
+    );
+    println!();
+    crate::qlod::info(&crate::qlod::InfoArgs { input: qlod.clone(), check: true })?;
+    println!();
+    println!("levels read back from {} (Table 1 metrics; distances to the full mesh):", qlod.display());
+    let mut lod = Lod::open(&qlod).with_context(|| format!("{}", qlod.display()))?;
+    let mut counts = vec![lod.full_quads()];
+    counts.extend(LEVELS.iter().copied().filter(|&n| n > lod.base_quads() && n < lod.full_quads()));
+    counts.push(lod.base_quads());
+    let mut levels = Vec::new();
+    for n in counts {
+        lod.set_quad_count(n)?;
+        levels.push((if n == lod.full_quads() { "spot".to_string() } else { format!("spot {n}") }, lod.to_quad_mesh()?));
+    }
     let reference = m0.to_poly();
     println!("{:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>11} {:>11}", "quads", "val max", "reg %", "h min", "h max", "h std", "dist mean", "dist max");
     for (name, m) in &levels {
@@ -70,7 +93,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         io::write_mesh(&path, &poly, &Default::default())?;
     }
     let polys: Vec<(String, quadlod::PolyMesh)> =
-        levels.iter().map(|(_, m)| (format!("{} quads", m.quad_count()), m.to_poly())).collect();
+        levels.iter().filter(|(_, m)| m.quad_count() >= 10).map(|(_, m)| (format!("{} quads", m.quad_count()), m.to_poly())).collect();
     let sheet: Vec<(String, &quadlod::PolyMesh)> = polys.iter().map(|(n, p)| (n.clone(), p)).collect();
     let opts = quadlod::render::RenderOptions {
         width: 480,
@@ -78,7 +101,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         view: quadlod::render::View { azimuth_deg: 120.0, elevation_deg: 15.0 },
         ..Default::default()
     };
-    let img = quadlod::render::render_sheet(&sheet, &opts, LEVELS.len() + 1)?;
+    let img = quadlod::render::render_sheet(&sheet, &opts, sheet.len())?;
     let png = args.out.join("spot_levels.png");
     img.write_png(&png)?;
     println!("wrote the levels as OBJ and a picture of them to {} ({})", args.out.display(), png.display());

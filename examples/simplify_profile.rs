@@ -1,0 +1,38 @@
+//! Profiling driver: simplifies one mesh once and prints wall and CPU time and the report.
+//!
+//! `target/release/examples/simplify_profile [MESH] [QUADS]` (default: the shared bunny to
+//! 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
+//! `valgrind --tool=callgrind` it shows where the simplifier spends its instructions.
+use quadlod::oplog::NullSink;
+use quadlod::simplify::{Options, Simplifier, Target};
+use quadlod::ValidMesh;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let path = args.first().cloned().unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes/bunny.obj").into());
+    let quads: usize = args.get(1).and_then(|x| x.parse().ok()).unwrap_or(3000);
+    let poly = quadlod::io::read_mesh(&path).expect("read");
+    let (m0, reference) = match quadlod::validate(&poly, &Default::default()).expect("validate").mesh {
+        ValidMesh::Tri(t) => (quadlod::quadrangulate::quadrangulate(&t, &Default::default(), None).expect("quadrangulate").mesh, Some(t)),
+        ValidMesh::Quad(q) => (q, None),
+    };
+    let (t, c) = (std::time::Instant::now(), cpu_ns());
+    let mut s = Simplifier::new(&m0, reference.as_ref(), Options::default()).expect("simplifier");
+    let setup = (cpu_ns() - c) as f64 * 1e-6;
+    let report = s.run(Target::Quads(quads), &mut NullSink, None);
+    let (wall, cpu) = (t.elapsed().as_secs_f64() * 1e3, (cpu_ns() - c) as f64 * 1e-6);
+    println!(
+        "{} -> {} quads: wall {wall:.0} ms, cpu {cpu:.0} ms (setup {setup:.0} ms), {:.0} quads removed per cpu second\n{report:?}",
+        m0.quad_count(),
+        report.quads_out,
+        (m0.quad_count() - report.quads_out) as f64 / cpu * 1e3,
+    );
+}
+
+/// CPU time of this thread in ns (Linux), so that timings on a shared machine mean something.
+fn cpu_ns() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|x| x.parse().ok()))
+        .unwrap_or(0)
+}
