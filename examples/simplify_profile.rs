@@ -1,8 +1,11 @@
 //! Profiling driver: simplifies one mesh once and prints wall and CPU time and the report.
 //!
-//! `target/release/examples/simplify_profile [MESH] [QUADS]` (default: the shared bunny to
-//! 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
+//! `target/release/examples/simplify_profile [MESH] [QUADS] [--stats]` (default: the shared
+//! bunny to 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
 //! `valgrind --tool=callgrind` it shows where the simplifier spends its instructions.
+//! Environment variables `QUADLOD_SPREAD`, `QUADLOD_LOCAL_ITERATIONS` and
+//! `QUADLOD_GLOBAL_ITERATIONS` override those options (for tuning); `--stats` also prints
+//! the Table 1 metrics of the result.
 use quadlod::oplog::NullSink;
 use quadlod::simplify::{Options, Simplifier, Target};
 use quadlod::ValidMesh;
@@ -17,7 +20,18 @@ fn main() {
         ValidMesh::Quad(q) => (q, None),
     };
     let (t, c) = (std::time::Instant::now(), cpu_ns());
-    let mut s = Simplifier::new(&m0, reference.as_ref(), Options::default()).expect("simplifier");
+    let mut opts = Options::default();
+    let env = |k: &str| std::env::var(k).ok().and_then(|x| x.parse::<f64>().ok());
+    if let Some(x) = env("QUADLOD_SPREAD") {
+        opts.spread_threshold_rel_mu = x;
+    }
+    if let Some(x) = env("QUADLOD_LOCAL_ITERATIONS") {
+        opts.local_iterations = x as usize;
+    }
+    if let Some(x) = env("QUADLOD_GLOBAL_ITERATIONS") {
+        opts.global_iterations = x as usize;
+    }
+    let mut s = Simplifier::new(&m0, reference.as_ref(), opts).expect("simplifier");
     let setup = (cpu_ns() - c) as f64 * 1e-6;
     let report = s.run(Target::Quads(quads), &mut NullSink, None);
     let (wall, cpu) = (t.elapsed().as_secs_f64() * 1e3, (cpu_ns() - c) as f64 * 1e-6);
@@ -27,6 +41,17 @@ fn main() {
         report.quads_out,
         (m0.quad_count() - report.quads_out) as f64 / cpu * 1e3,
     );
+    if args.iter().any(|a| a == "--stats") {
+        let st = quadlod::metrics::stats(&s.mesh().to_poly(), None, &Default::default(), None).expect("stats");
+        let h = st.homeometry.all.expect("homeometry");
+        println!(
+            "reg {:.1}% min {:.3} max {:.3} std {:.3}",
+            st.valence.regular_interior_pct.unwrap_or(0.0),
+            h.min,
+            h.max,
+            h.std
+        );
+    }
 }
 
 /// CPU time of this thread in ns (Linux), so that timings on a shared machine mean something.

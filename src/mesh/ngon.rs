@@ -45,7 +45,7 @@ impl<const N: usize> NGonMesh<N> {
     /// As [`NGonMesh::from_faces`]; also [`MeshError::WrongArity`] if the length is not a
     /// multiple of `N`.
     pub fn from_corners(positions: Vec<DVec3>, corners: Vec<u32>) -> Result<Self, MeshError> {
-        if corners.len() % N != 0 {
+        if !corners.len().is_multiple_of(N) {
             return Err(MeshError::WrongArity {
                 face: (corners.len() / N) as u32,
                 arity: corners.len() % N,

@@ -112,6 +112,7 @@
 //! ```
 
 mod connectivity;
+pub mod fidelity;
 mod geometry;
 mod hausdorff;
 mod reference;

@@ -581,7 +581,7 @@ impl Simplifier {
             let g0 = self.m.vhe[x as usize]; // x's border half-edge (out)
             if val == 2 {
                 let f = face_of(g0);
-                let j = (g0 & 3) as u32;
+                let j = g0 & 3;
                 match self.try_diagonal(f, (j + 1) % 2, sink) {
                     Ok(()) => return Ok(()),
                     Err(r) => why = r,
@@ -787,7 +787,7 @@ mod tests {
         assert_eq!(out.euler_characteristic(), 1);
         // the four grid corners stay where they were
         for c in [glam::DVec3::ZERO, glam::DVec3::new(16.0, 0.0, 0.0), glam::DVec3::new(16.0, 16.0, 0.0)] {
-            assert!(out.positions().iter().any(|&p| p == c), "corner {c} moved");
+            assert!(out.positions().contains(&c), "corner {c} moved");
         }
         let mut st = FaceState::from_quad_mesh(&g);
         log.replay_forward(&mut st).unwrap();

@@ -12,7 +12,6 @@ use super::driver::Simplifier;
 use super::setup::lambda_on;
 use super::smooth::Constraint;
 use super::work::step;
-use crate::mesh::INVALID;
 use glam::DVec3;
 
 /// A pulled vertex closer to its feature line than this fraction of the attraction radius
@@ -78,7 +77,7 @@ impl Simplifier {
             }
             cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for (_, x, p, s) in cands {
-                if !self.m.would_flip(&[x], p, INVALID) {
+                if !self.m.would_flip_one(x, p) {
                     let from = self.m.pos[x as usize];
                     self.m.pos[x as usize] = p;
                     self.cons[x as usize] = Constraint::Curve(s);

@@ -73,7 +73,7 @@ impl Ids {
     }
     pub fn rotate_elem(&self, id: u32) -> RotateElem {
         if id < 8 * self.faces {
-            RotateElem::Edge(id / 2, if id % 2 == 0 { Spin::Ccw } else { Spin::Cw })
+            RotateElem::Edge(id / 2, if id.is_multiple_of(2) { Spin::Ccw } else { Spin::Cw })
         } else {
             RotateElem::Vertex(id - 8 * self.faces)
         }

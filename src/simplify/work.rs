@@ -204,6 +204,38 @@ impl WorkMesh {
         false
     }
 
+    /// [`Self::would_flip`] for one vertex and no skipped face: the hot path of smoothing.
+    /// The same test (quad normal `(p2 - p0) x (p3 - p1)`, which does not depend on the corner
+    /// it starts from), walking the fan directly: only the diagonal through `v` changes.
+    pub fn would_flip_one(&self, v: u32, to: DVec3) -> bool {
+        let (hv, twin, pos) = (&self.hv, &self.twin, &self.pos);
+        let x = pos[v as usize];
+        let first = self.vhe[v as usize];
+        if first == INVALID {
+            return false;
+        }
+        let mut h = first;
+        // a fan has at most one half-edge per face, which bounds the walk
+        for _ in 0..hv.len() / 4 {
+            let h1 = next(h);
+            let a = pos[hv[h1 as usize] as usize];
+            let b = pos[hv[next(h1) as usize] as usize];
+            let c = pos[hv[prev(h) as usize] as usize];
+            let d = c - a;
+            let old = (b - x).cross(d);
+            let new = (b - to).cross(d);
+            if old.dot(new) <= 1e-6 * old.length_squared() {
+                return true;
+            }
+            let t = twin[prev(h) as usize];
+            if t == INVALID || t == first {
+                break;
+            }
+            h = t;
+        }
+        false
+    }
+
     /// Links two half-edges as twins (either may be `INVALID`, which makes the other a border
     /// half-edge).
     #[inline]
@@ -273,8 +305,8 @@ impl WorkMesh {
     pub fn to_quad_mesh(&self) -> Result<(QuadMesh, Vec<u32>), MeshError> {
         let mut map = vec![INVALID; self.vhe.len()];
         let mut slots = Vec::with_capacity(self.live_verts);
-        for v in 0..self.vhe.len() {
-            if self.vhe[v] != INVALID {
+        for (v, &h) in self.vhe.iter().enumerate() {
+            if h != INVALID {
                 map[v] = slots.len() as u32;
                 slots.push(v as u32);
             }
@@ -490,5 +522,24 @@ pub(crate) mod tests {
         assert_eq!(slots, (0..20).collect::<Vec<u32>>());
         assert_eq!(w.valence(6), 4);
         assert!(w.adjacent(6, 7) && !w.adjacent(6, 12));
+    }
+
+    #[test]
+    fn would_flip_one_agrees_with_would_flip() {
+        // every vertex of a grid (corners, border, interior) moved to points around it, near
+        // and across its neighbours: the fast path gives the general test's answer
+        let w = WorkMesh::from_quad_mesh(&grid(4, 3));
+        let mut flips = 0;
+        for v in 0..w.vertex_slots() as u32 {
+            for k in 0..48 {
+                let a = k as f64 * 0.7;
+                let r = 0.2 + 0.1 * (k % 16) as f64;
+                let to = w.pos[v as usize] + DVec3::new(r * a.cos(), r * a.sin(), 0.3 * (k % 3) as f64 - 0.3);
+                let general = w.would_flip(&[v], to, INVALID);
+                assert_eq!(w.would_flip_one(v, to), general, "vertex {v} to {to}");
+                flips += usize::from(general);
+            }
+        }
+        assert!(flips > 50, "the moves must include flipping ones ({flips})");
     }
 }

@@ -65,24 +65,7 @@ impl GuideArgs {
             guides.density = Some(DensitySpec::Curvature(s));
         }
         if let Some(src) = &self.sizing {
-            let values: Vec<f64> = if let Some(v) = raw.vertex_scalars.get(src) {
-                v.clone()
-            } else if Path::new(src).exists() {
-                let text = std::fs::read_to_string(src).with_context(|| format!("cannot read {src}"))?;
-                let mut out = Vec::new();
-                for (k, tok) in text.split_whitespace().enumerate() {
-                    out.push(
-                        tok.parse::<f64>()
-                            .with_context(|| format!("{src}: value {} ({tok:?}) is not a number", k + 1))?,
-                    );
-                }
-                out
-            } else {
-                bail!("--sizing {src}: neither a vertex property of {} nor a file", input.display());
-            };
-            if values.len() != raw.positions.len() {
-                bail!("--sizing {src}: {} values for {} input vertices", values.len(), raw.positions.len());
-            }
+            let values = read_sizing(src, raw, input)?;
             // input vertex -> M0 vertex
             let mut per_m0 = vec![f64::NAN; loaded.quads.vertex_count()];
             for (i, &o) in loaded.vertex_map.iter().enumerate() {
@@ -102,4 +85,28 @@ impl GuideArgs {
         }
         Ok(guides)
     }
+}
+
+/// The `--sizing` values: a vertex property of `raw` named `src`, or a text file `src` with one
+/// number per vertex of `raw` (read from `input`).
+pub fn read_sizing(src: &str, raw: &quadlod::PolyMesh, input: &Path) -> anyhow::Result<Vec<f64>> {
+    let values: Vec<f64> = if let Some(v) = raw.vertex_scalars.get(src) {
+        v.clone()
+    } else if Path::new(src).exists() {
+        let text = std::fs::read_to_string(src).with_context(|| format!("cannot read {src}"))?;
+        let mut out = Vec::new();
+        for (k, tok) in text.split_whitespace().enumerate() {
+            out.push(tok.parse::<f64>().with_context(|| format!("{src}: value {} ({tok:?}) is not a number", k + 1))?);
+        }
+        out
+    } else {
+        bail!("--sizing {src}: neither a vertex property of {} nor a file", input.display());
+    };
+    if values.len() != raw.positions.len() {
+        bail!("--sizing {src}: {} values for {} input vertices", values.len(), raw.positions.len());
+    }
+    if let Some(k) = values.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+        bail!("--sizing {src}: value {} is {} (must be a positive number)", k + 1, values[k]);
+    }
+    Ok(values)
 }

@@ -32,6 +32,36 @@ pub struct StatsArgs {
     /// Skip the flipped-face test (one closest-point query per face).
     #[arg(long)]
     no_flip: bool,
+    /// Feature fidelity against the sharp creases of ORIG (edges whose dihedral angle exceeds
+    /// DEG, fan-triangulated) and its borders: the fraction of their length within
+    /// --feature-tol of an edge of MESH, and the largest distance (as in the evaluator's
+    /// creases.py). Needs --reference.
+    #[arg(long, value_name = "DEG", requires = "reference")]
+    crease_angle: Option<f64>,
+    /// Feature fidelity against user polylines (a text file of vertex indices of ORIG, one
+    /// line per polyline, the format `quadlod simplify --features` reads). Needs --reference.
+    #[arg(long, value_name = "FILE", requires = "reference")]
+    features: Option<PathBuf>,
+    /// Tolerance of feature fidelity as a fraction of mu = sqrt(area / faces) of MESH.
+    #[arg(long, value_name = "R", default_value_t = 0.02)]
+    feature_tol: f64,
+    /// Density fidelity: how well edge lengths of MESH follow the relative edge length lambda
+    /// prescribed at the vertices of ORIG (a PLY vertex property of ORIG with that name, or a
+    /// text file with one number per vertex of ORIG, as `quadlod simplify --sizing`). Needs
+    /// --reference.
+    #[arg(long, value_name = "PROPERTY|FILE", requires = "reference")]
+    sizing: Option<String>,
+}
+
+/// Issue 6's measures, when asked for.
+#[derive(Serialize, Default)]
+struct Fidelity {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    creases: Option<metrics::fidelity::FeatureFidelity>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    features: Option<metrics::fidelity::FeatureFidelity>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    density: Option<metrics::fidelity::DensityFidelity>,
 }
 
 #[derive(Serialize)]
@@ -48,6 +78,7 @@ struct Report<'a> {
     reference: Option<String>,
     #[serde(flatten)]
     stats: &'a Stats,
+    fidelity: &'a Fidelity,
     timing_s: Timing,
 }
 
@@ -83,6 +114,7 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
         stats.reference_comparison = Some(rc);
         reference_s = Some(t2.elapsed().as_secs_f64());
     }
+    let fidelity = fidelity(args, &mesh, reference.as_ref())?;
     let timing = Timing { read, metrics: metrics_s, reference: reference_s, total: t0.elapsed().as_secs_f64() };
     let mut out = std::io::stdout().lock();
     if args.json {
@@ -90,6 +122,7 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
             file: args.mesh.display().to_string(),
             reference: args.reference.as_ref().map(|p| p.display().to_string()),
             stats: &stats,
+            fidelity: &fidelity,
             timing_s: timing,
         };
         // serialise first: write errors (a closed pipe) must reach main as io::Error
@@ -97,8 +130,79 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
         writeln!(out, "{text}")?;
     } else {
         print_table(&mut out, args, &stats, &timing)?;
+        print_fidelity(&mut out, &fidelity)?;
     }
     out.flush()?;
+    Ok(())
+}
+
+fn fidelity(args: &StatsArgs, mesh: &quadlod::PolyMesh, orig: Option<&quadlod::PolyMesh>) -> anyhow::Result<Fidelity> {
+    use metrics::fidelity::{crease_segments, density_fidelity, feature_fidelity};
+    let mut f = Fidelity::default();
+    let Some(orig) = orig else { return Ok(f) };
+    let reference = args.reference.as_deref().unwrap_or(std::path::Path::new("reference"));
+    if !(args.feature_tol > 0.0 && args.feature_tol.is_finite()) {
+        anyhow::bail!("--feature-tol must be a positive number, got {}", args.feature_tol);
+    }
+    let (lo, hi) = orig.positions.iter().fold((glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
+    let diag = if orig.positions.is_empty() { 1.0 } else { lo.distance(hi) };
+    if let Some(angle) = args.crease_angle {
+        if !(0.0..=180.0).contains(&angle) {
+            anyhow::bail!("--crease-angle must be in [0, 180], got {angle}");
+        }
+        f.creases = Some(feature_fidelity(mesh, &crease_segments(orig, angle), args.feature_tol, diag));
+    }
+    if let Some(path) = &args.features {
+        let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+        let lines = quadlod::features::parse_polylines(&text, &orig.positions).with_context(|| format!("{}", path.display()))?;
+        let mut segs = Vec::new();
+        for l in &lines {
+            segs.extend(l.points.windows(2).map(|w| (w[0], w[1])));
+            if l.closed && l.points.len() > 2 {
+                segs.push((l.points[l.points.len() - 1], l.points[0]));
+            }
+        }
+        f.features = Some(feature_fidelity(mesh, &segs, args.feature_tol, diag));
+    }
+    if let Some(src) = &args.sizing {
+        let lambda = crate::guides::read_sizing(src, orig, reference)?;
+        let tris: Vec<[u32; 3]> = orig
+            .faces()
+            .flat_map(|f| (1..f.len().saturating_sub(1)).map(move |k| [f[0], f[k], f[k + 1]]))
+            .collect();
+        f.density = Some(
+            density_fidelity(mesh, &orig.positions, &tris, &lambda)
+                .map_err(|e| anyhow::anyhow!("{}: density fidelity: {e}", reference.display()))?,
+        );
+    }
+    Ok(f)
+}
+
+fn print_fidelity(out: &mut impl Write, f: &Fidelity) -> std::io::Result<()> {
+    if f.creases.is_none() && f.features.is_none() && f.density.is_none() {
+        return Ok(());
+    }
+    writeln!(out, "-- Feature and density fidelity --")?;
+    for (name, x) in [("creases and borders", &f.creases), ("feature lines", &f.features)] {
+        if let Some(x) = x {
+            writeln!(
+                out,
+                "  {name:<34} {:.1}% of {:.4} covered (tol {:.3e}), max distance {:.3e} of the diagonal, mean {:.3} mu",
+                100.0 * x.covered,
+                x.length,
+                x.tol,
+                x.max_distance_rel_diag,
+                x.mean_distance_rel_mu
+            )?;
+        }
+    }
+    if let Some(d) = &f.density {
+        writeln!(
+            out,
+            "  {:<34} correlation {:.3} over {} edges; coarse/fine half: prescribed {:.3}, achieved {:.3}",
+            "density", d.correlation, d.edges, d.prescribed_ratio, d.achieved_ratio
+        )?;
+    }
     Ok(())
 }
 
