@@ -101,9 +101,14 @@ fn pillow_corner_doublets_are_kept_on_request() {
     // the four corners survive; kept doublets that the operations create stay as well
     assert!(doublets(&out) >= 4, "the corner doublets did not survive");
     // (they may slide along the seam: smoothing does not hold a doublet at the corner)
-    let (t, _) = run(&m0, Target::Quads(60), Options::default());
+    // Without creases, nothing pins the corners and every doublet goes; with the default
+    // crease detection the seam's corners are pinned feature corners, and stay doublets.
+    let no_creases = Options { crease_angle_deg: None, ..Options::default() };
+    let (t, _) = run(&m0, Target::Quads(60), no_creases);
     assert!(t.report().doublets_removed >= 4);
     assert_eq!(doublets(&t.mesh()), 0);
+    let (t, _) = run(&m0, Target::Quads(60), Options::default());
+    assert_eq!(doublets(&t.mesh()), 4, "pinned corner doublets are not removed");
 }
 
 #[test]
