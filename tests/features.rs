@@ -1,0 +1,247 @@
+//! Feature lines and variable density (paper Sec. 4, issue 6): each source of features, the
+//! Fig. 5 heal, corners that never move, the table cloth's circle at 40 quads, a density map
+//! that asks for 2x finer edges on half a sphere, and a property test that features never
+//! break the mesh invariants.
+
+use crate::common;
+use glam::DVec3;
+use proptest::prelude::*;
+use quadlod::features::{FeatureLine, FeatureSource};
+use quadlod::metrics::fidelity::{crease_segments, density_fidelity, feature_fidelity};
+use quadlod::oplog::NullSink;
+use quadlod::simplify::{DensitySpec, Guides, Options, Simplifier, Target};
+use quadlod::{QuadMesh, TriMesh};
+
+fn simplify(m0: &QuadMesh, reference: Option<&TriMesh>, opts: Options, guides: &Guides, n: usize) -> QuadMesh {
+    let mut s = Simplifier::with_guides(m0, reference, opts, guides).unwrap();
+    s.check_every_step(true);
+    s.run(Target::Quads(n), &mut NullSink, None);
+    let out = s.mesh();
+    out.assert_invariants();
+    out
+}
+
+fn no_creases() -> Options {
+    Options { crease_angle_deg: None, ..Options::default() }
+}
+
+fn segments(lines: &[FeatureLine]) -> Vec<(DVec3, DVec3)> {
+    lines.iter().flat_map(|l| l.points.windows(2).map(|w| (w[0], w[1]))).collect()
+}
+
+#[test]
+fn box_creases_are_enforced_and_its_corners_never_move() {
+    let m0 = common::cube(8, false);
+    let creases = crease_segments(&m0.to_poly(), 40.0);
+    assert_eq!(creases.len(), 12 * 8);
+    let with = simplify(&m0, None, Options::default(), &Guides::default(), 60);
+    let without = simplify(&m0, None, no_creases(), &Guides::default(), 60);
+    let f_with = feature_fidelity(&with.to_poly(), &creases, 0.02, 3f64.sqrt());
+    let f_without = feature_fidelity(&without.to_poly(), &creases, 0.02, 3f64.sqrt());
+    // (92% here: at ~2.5 quads per face side, a quad sometimes wraps around a box corner;
+    // issue 6's closing note has the details)
+    assert!(f_with.covered >= 0.9, "{f_with:?}");
+    assert!(f_without.covered < f_with.covered - 0.2, "{f_without:?} vs {f_with:?}");
+    for x in [-0.5, 0.5] {
+        for y in [-0.5, 0.5] {
+            for z in [-0.5, 0.5] {
+                let c = DVec3::new(x, y, z);
+                assert!(with.positions().contains(&c), "corner {c} moved");
+            }
+        }
+    }
+}
+
+/// A flat table top of radius 0.5 with a cloth falling steeply around it out to radius 1:
+/// a circular crease (dihedral angle 72 degrees) that no grid direction follows (the paper's
+/// TableCloth, Fig. 6). Triangles on a polar grid; returns the triangles and their quads.
+fn table_cloth() -> (TriMesh, QuadMesh) {
+    let (segs, rings_in, rings_out) = (64u32, 8u32, 8u32);
+    let mut p = vec![DVec3::ZERO];
+    let height = |r: f64| if r <= 0.5 { 0.0 } else { -3.0 * (r - 0.5) };
+    for k in 1..=rings_in + rings_out {
+        let r = if k <= rings_in { 0.5 * k as f64 / rings_in as f64 } else { 0.5 + 0.5 * (k - rings_in) as f64 / rings_out as f64 };
+        for s in 0..segs {
+            // alternate rings are turned by half a step, so triangles stay well shaped
+            let a = (s as f64 + 0.5 * (k % 2) as f64) / segs as f64 * std::f64::consts::TAU;
+            p.push(DVec3::new(r * a.cos(), r * a.sin(), height(r)));
+        }
+    }
+    let at = |k: u32, s: u32| if k == 0 { 0 } else { 1 + (k - 1) * segs + s % segs };
+    let mut t = Vec::new();
+    for s in 0..segs {
+        t.push([0, at(1, s), at(1, s + 1)]);
+    }
+    for k in 1..rings_in + rings_out {
+        for s in 0..segs {
+            let (a, b, c, d) = (at(k, s), at(k, s + 1), at(k + 1, s), at(k + 1, s + 1));
+            if k % 2 == 1 {
+                t.push([a, c, d]);
+                t.push([a, d, b]);
+            } else {
+                t.push([a, c, b]);
+                t.push([b, c, d]);
+            }
+        }
+    }
+    let tri = TriMesh::from_faces(p, &t).unwrap();
+    let quads = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    (tri, quads)
+}
+
+#[test]
+fn table_cloth_circle_still_reads_as_a_circle_at_40_quads() {
+    let (tri, m0) = table_cloth();
+    let out = simplify(&m0, Some(&tri), Options::default(), &Guides::default(), 40);
+    assert!(out.quad_count() <= 40);
+    // the vertices on the crease circle, by angle
+    let mut angles: Vec<f64> = out
+        .positions()
+        .iter()
+        .filter(|p| (p.truncate().length() - 0.5).abs() < 5e-3 && p.z.abs() < 5e-3)
+        .map(|p| p.y.atan2(p.x))
+        .collect();
+    angles.sort_by(f64::total_cmp);
+    assert!(angles.len() >= 8, "only {} vertices on the circle", angles.len());
+    let mut gap: f64 = angles[0] + std::f64::consts::TAU - angles[angles.len() - 1];
+    for w in angles.windows(2) {
+        gap = gap.max(w[1] - w[0]);
+    }
+    assert!(gap.to_degrees() < 70.0, "a {:.0} degree stretch of the circle has no vertex on it", gap.to_degrees());
+    // every vertex is on the input surface
+    let tris: Vec<[u32; 3]> = tri.faces().collect();
+    let bvh = quadlod::surface::TriangleBvh::new(tri.positions(), &tris).unwrap();
+    for &p in out.positions() {
+        assert!(bvh.closest(p).dist_sq < 1e-16, "vertex {p} is off the surface");
+    }
+    // without the crease the circle is lost
+    let plain = simplify(&m0, Some(&tri), no_creases(), &Guides::default(), 40);
+    let on = plain.positions().iter().filter(|p| (p.truncate().length() - 0.5).abs() < 5e-3 && p.z.abs() < 5e-3).count();
+    assert!(on < angles.len(), "{on} vs {}", angles.len());
+}
+
+/// A user line along the diagonal of a flat grid: no edge follows it, every quad it crosses is
+/// the Fig. 5 case (its diagonal lies on the line). It must end up covered by edges, and no
+/// quad may straddle it with two opposite corners on it.
+#[test]
+fn a_user_line_across_a_grid_is_enforced_and_no_quad_straddles_it() {
+    let m0 = common::grid(24, 24);
+    let (a, b) = (DVec3::new(2.0, 2.0, 0.0), DVec3::new(22.0, 22.0, 0.0));
+    let line = FeatureLine { points: (0..=20).map(|i| a.lerp(b, i as f64 / 20.0)).collect(), closed: false, source: FeatureSource::User };
+    let guides = Guides { lines: vec![line.clone()], ..Guides::default() };
+    let with = simplify(&m0, None, Options::default(), &guides, 80);
+    let without = simplify(&m0, None, Options::default(), &Guides::default(), 80);
+    let segs = segments(&[line]);
+    let diag = 24.0 * 2f64.sqrt();
+    let f_with = feature_fidelity(&with.to_poly(), &segs, 0.02, diag);
+    let f_without = feature_fidelity(&without.to_poly(), &segs, 0.02, diag);
+    assert!(f_with.covered >= 0.9, "{f_with:?}");
+    assert!(f_without.covered < 0.5, "{f_without:?}");
+    // the line's endpoints are corners: they stay where they are
+    assert!(with.positions().contains(&a) && with.positions().contains(&b));
+    // Fig. 5: a quad with two opposite corners on the line and the other two on either side
+    let side = |p: DVec3| {
+        let d = (p - a).truncate().perp_dot((b - a).truncate()) / (b - a).length();
+        let t = (p - a).dot(b - a) / (b - a).length_squared();
+        if (0.0..=1.0).contains(&t) && d.abs() < 1e-6 { 0 } else { d.signum() as i32 }
+    };
+    for f in 0..with.quad_count() as u32 {
+        let s = with.face_positions(f).map(side);
+        for k in 0..2 {
+            let across = s[k] == 0 && s[k + 2] == 0 && s[k + 1] * s[(k + 3) % 4] < 0;
+            assert!(!across, "quad {f} straddles the line along its diagonal: sides {s:?}");
+        }
+    }
+}
+
+#[test]
+fn a_density_map_asking_for_2x_finer_edges_on_half_a_sphere_gets_about_2() {
+    let m0 = common::cube(16, true);
+    // lambda 1/2 on the upper half, 1 on the lower, with a smooth step across the equator
+    let lambda: Vec<f64> = m0.positions().iter().map(|p| 0.75 - 0.25 * (p.z / 0.15).clamp(-1.0, 1.0)).collect();
+    let guides = Guides { density: Some(DensitySpec::PerVertex(lambda.clone())), ..Guides::default() };
+    let out = simplify(&m0, None, no_creases(), &guides, m0.quad_count() / 5);
+    let tris: Vec<[u32; 3]> = m0.triangulate_shorter_diagonal();
+    let d = density_fidelity(&out.to_poly(), m0.positions(), &tris, &lambda).unwrap();
+    assert!(d.correlation > 0.6, "{d:?}");
+    assert!((d.achieved_ratio / d.prescribed_ratio - 1.0).abs() <= 0.2, "{d:?}");
+    // the halves away from the transition band: mean edge length below over above
+    let halves = |m: &QuadMesh| {
+        let (mut lo, mut hi) = ((0.0, 0usize), (0.0, 0usize));
+        for f in 0..m.quad_count() as u32 {
+            let q = m.face_positions(f);
+            for k in 0..4 {
+                let (a, b) = (q[k], q[(k + 1) % 4]);
+                let z = 0.5 * (a.z + b.z);
+                if z > 0.3 {
+                    hi = (hi.0 + a.distance(b), hi.1 + 1);
+                } else if z < -0.3 {
+                    lo = (lo.0 + a.distance(b), lo.1 + 1);
+                }
+            }
+        }
+        (lo.0 / lo.1 as f64) / (hi.0 / hi.1 as f64)
+    };
+    let r = halves(&out);
+    assert!((r - 2.0).abs() <= 0.4, "achieved ratio {r} (prescribed 2)");
+    // uniform: the same measure says ~1
+    let plain = simplify(&m0, None, no_creases(), &Guides::default(), m0.quad_count() / 5);
+    let u = halves(&plain);
+    assert!((u - 1.0).abs() < 0.15, "uniform ratio {u}");
+}
+
+#[test]
+fn open_mesh_keeps_its_border_shape() {
+    // a wavy open patch: the border polyline of the result stays on the input's border
+    let m0 = common::wavy(20, 0.3);
+    let border = crease_segments(&m0.to_poly(), 180.0); // border edges only
+    assert!(!border.is_empty());
+    let out = simplify(&m0, None, Options::default(), &Guides::default(), 60);
+    for v in 0..out.vertex_count() as u32 {
+        if out.is_border_vertex(v) {
+            let p = out.position(v);
+            let d = border
+                .iter()
+                .map(|&(a, b)| {
+                    let t = ((p - a).dot(b - a) / (b - a).length_squared()).clamp(0.0, 1.0);
+                    p.distance(a.lerp(b, t))
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-9, "border vertex {v} is {d} off the input border");
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// Random feature lines (user polylines crossing a jittered grid), random crease angles
+    /// and random targets: every operation keeps the invariants (checked after each one).
+    #[test]
+    fn features_never_break_the_invariants(
+        n in 8u32..16,
+        jitter in 0.0f64..0.6,
+        pts in proptest::collection::vec((0.0f64..1.0, 0.0f64..1.0), 2..6),
+        angle in prop_oneof![Just(None), (20.0f64..90.0).prop_map(Some)],
+        ratio in 0.05f64..0.6,
+        density in any::<bool>(),
+    ) {
+        let m0 = common::wavy(n, jitter);
+        let reference = m0.triangulate_shorter_diagonal();
+        let tri = TriMesh::from_faces(m0.positions().to_vec(), &reference).unwrap();
+        // project the random points onto the surface (closest vertex is enough for a line)
+        let near = |x: f64, y: f64| {
+            let q = DVec3::new(x * n as f64, y * n as f64, 0.0);
+            *m0.positions().iter().min_by(|a, b| a.truncate().distance(q.truncate()).total_cmp(&b.truncate().distance(q.truncate()))).unwrap()
+        };
+        let mut points: Vec<DVec3> = pts.iter().map(|&(x, y)| near(x, y)).collect();
+        points.dedup();
+        let lines = if points.len() >= 2 { vec![FeatureLine { points, closed: false, source: FeatureSource::User }] } else { vec![] };
+        let lambda = density.then(|| DensitySpec::PerVertex(m0.positions().iter().map(|p| 0.5 + p.x / n as f64).collect()));
+        let guides = Guides { lines, density: lambda };
+        let opts = Options { crease_angle_deg: angle, ..Options::default() };
+        let target = ((m0.quad_count() as f64 * ratio) as usize).max(4);
+        let out = simplify(&m0, Some(&tri), opts, &guides, target);
+        prop_assert!(out.quad_count() >= 1);
+    }
+}
