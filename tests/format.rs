@@ -30,38 +30,40 @@ pub fn bake_logged(m0: &QuadMesh, opts: &BakeOptions) -> (Baked, OpLog) {
     (baked, log)
 }
 
+/// A level as a reader shows it: quad count, quads, grid positions.
+type Snapshot = (usize, Vec<[u32; 4]>, Vec<[i32; 3]>);
+
 /// The exactness claims of issue 5 for one mesh, at every level (`every == 1`) or every
 /// `every`-th level plus base and full:
 /// - coarsening from the full level to n and refining from the base to n agree bit for bit;
+/// - that level is the writer's own view of level n ([`Baked::view_digests`]);
 /// - the faces of level n are the simplifier's faces at n (ids mapped), corners in order;
 /// - every position is within the documented bound of the simplifier's position at n;
 /// - the full level is M0 on the grid.
 ///
 /// Returns the number of levels compared.
 pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f64, every: usize) -> usize {
+    let every = every.max(1);
     let mut lod = Lod::from_bytes(baked.bytes.clone()).unwrap_or_else(|e| panic!("{name}: {e}"));
     let (base, full) = (lod.base_quads(), lod.full_quads());
     assert_eq!(full, m0.quad_count(), "{name}");
+    assert_eq!(baked.view_digests.len(), full - base + 1, "{name}");
+    let vo = &baked.vertex_origin;
+    let fo = &baked.face_origin;
+    let digest = |lod: &Lod| quadlod::format::view_digest(lod.quads(), lod.positions_raw(), vo, fo);
+    assert_eq!(digest(&lod), baked.view_digests[0], "{name}: the base is not the writer's base");
     lod.set_quad_count(full).unwrap_or_else(|e| panic!("{name}: refine to full: {e}"));
     let q = *lod.quant();
     // full level = M0 on the grid
-    let vo = &baked.vertex_origin;
-    let fo = &baked.face_origin;
     for (f, quad) in lod.quads().iter().enumerate() {
         assert_eq!(quad.map(|v| vo[v as usize]), m0.face(fo[f]), "{name}: full face {f}");
     }
     for (v, &p) in lod.positions_raw().iter().enumerate() {
         assert_eq!(p, q.quantize(m0.position(vo[v])), "{name}: full vertex {v}");
     }
+    assert_eq!(lod.vertex_count(), m0.vertex_count(), "{name}");
+    assert_eq!(digest(&lod), baked.view_digests[full - base], "{name}: full level");
     // the simplifier's levels, replayed from the log in coarsening order
-    let area: f64 = {
-        let t = m0.triangulate_shorter_diagonal();
-        t.iter()
-            .map(|t| {
-                0.5 * (m0.position(t[1]) - m0.position(t[0])).cross(m0.position(t[2]) - m0.position(t[0])).length()
-            })
-            .sum()
-    };
     let area_quads: f64 = (0..m0.quad_count() as u32)
         .map(|f| {
             let [p0, p1, p2, p3] = m0.face_positions(f);
@@ -71,14 +73,12 @@ pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f
                 + (p2 - p1).cross(p3 - p1).length())
         })
         .sum();
-    let _ = area;
     let mut st = FaceState::from_quad_mesh(m0);
     let mut n = full;
-    let mut snapshots: Vec<(usize, Vec<[u32; 4]>, Vec<[i32; 3]>)> = Vec::new();
+    let mut snapshots: Vec<Snapshot> = vec![(full, lod.quads().to_vec(), lod.positions_raw().to_vec())];
     let recs = &log.records;
     let mut i = 0;
-    let mut compared = 0;
-    // records of the log up to the first collapse belong to the first transition
+    let mut compared = 1;
     while n > base {
         // apply records until one makes the quad count n - 1, then the moves after it
         loop {
@@ -89,22 +89,22 @@ pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f
                 break;
             }
         }
-        while i < recs.len() && matches!(recs[i], Record::Move(_)) && (n - 1 > base || true) {
-            // moves after the last collapse that follow trailing rotations are not part of
-            // the base level's connectivity; positions still count (checked below only up to
-            // the base, where trailing rotations are excluded)
+        while i < recs.len() && matches!(recs[i], Record::Move(_)) {
             st.apply(i, &recs[i]).unwrap();
             i += 1;
         }
         n -= 1;
         lod.set_quad_count(n).unwrap_or_else(|e| panic!("{name}: coarsen to {n}: {e}"));
         if n == base || (full - n) % every == 0 {
+            assert_eq!(digest(&lod), baked.view_digests[n - base], "{name} level {n}: not the writer's view");
+            // rotations after the last collapse are not part of the base level; moves after
+            // them still count for its positions
             let trailing_rot = n == base && recs[i..].iter().any(|r| matches!(r, Record::Rewrite(_)));
             let mut stb = st.clone();
             if n == base {
-                for j in i..recs.len() {
-                    if let Record::Move(_) = recs[j] {
-                        stb.apply(j, &recs[j]).unwrap();
+                for (j, r) in recs.iter().enumerate().skip(i) {
+                    if let Record::Move(_) = r {
+                        stb.apply(j, r).unwrap();
                     }
                 }
             }

@@ -57,6 +57,19 @@ fn bincode_len(r: &Record, moves: &[Move]) -> usize {
     }
 }
 
+/// A transition the encoder cannot express, for an internal error.
+fn describe(mesh: &LevelMesh, forig: &[u32], t: &super::writer::Trans, sp: &Split, b: u32, d: u32) -> String {
+    let k = sp.k;
+    let fan: Vec<_> =
+        (0..mesh.face_count()).filter(|&f| mesh.face(f).contains(&k)).map(|f| (f, mesh.face(f))).collect();
+    let fo: Vec<_> = fan.iter().map(|&(f, _)| forig[f as usize]).collect();
+    format!(
+        "split {sp:?}; fan of {k} {fan:?} (input faces {fo:?}); collapse of face {} {:?} keep {} gone {} dangling {:?} \
+         renamed {:?}; rotations {:?}; b {b} d {d}",
+        t.face, t.corners, t.keep, t.gone, t.dangling, t.renamed, t.rots
+    )
+}
+
 struct Chunker {
     level: i32,
     target: u32,
@@ -209,11 +222,38 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
             (false, false) if !d_inside => (Form::FaceBorder, out_b, true),
             _ => (Form::FaceCount, out_b, false),
         };
-        let sel = if form == Form::Gap {
+        let sel = if form == Form::Gap || (form == Form::BorderCount && !side_exists && t.renamed.is_empty()) {
             0
+        } else if form == Form::FaceBorder && !side_exists && t.renamed.is_empty() {
+            val
         } else {
             if start == NONE {
-                return Err(internal(n, "split has no first face".into()));
+                return Err(internal(
+                    n,
+                    format!(
+                        "split has no first face ({form:?}); {}",
+                        describe(
+                            &mesh,
+                            &forig,
+                            t,
+                            &Split {
+                                k,
+                                form,
+                                sel: 0,
+                                rot: 0,
+                                parity: 0,
+                                then_rotate: false,
+                                side_exists,
+                                mode: PosMode::Mid,
+                                r: [0; 3],
+                                res: [0; 3],
+                                dres: [0; 3]
+                            },
+                            b,
+                            d
+                        )
+                    ),
+                ));
             }
             let j = mesh.corner_rank(k, start);
             let count = t.renamed.len() as u32;
@@ -237,7 +277,9 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
             res: [0; 3],
             dres: [0; 3],
         };
-        let (_, _, x, z) = mesh.split_fan_pub(&sp).map_err(|e| internal(n, format!("split fan: {e}")))?;
+        let (_, _, x, z) = mesh
+            .split_fan_pub(&sp)
+            .map_err(|e| internal(n, format!("split fan: {e}; {}", describe(&mesh, &forig, t, &sp, b, d))))?;
         let [kf, vf, df] = t.fine;
         let kc = mesh.pos[k as usize];
         let bpos: [i64; 3] = std::array::from_fn(|a| kc[a] as i64 - t.r[a] as i64 * s);
@@ -434,5 +476,12 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
         simplifier: Default::default(),
     };
     let _ = id_width;
-    Ok(Baked { bytes: file, report, vertex_origin: vorig, face_origin: forig })
+    let base_n = header.quads_base;
+    let mut view_digests = vec![0; (header.quads_full - base_n + 1) as usize];
+    for &(n, d) in &pass.digests {
+        if let Some(x) = n.checked_sub(base_n).and_then(|i| view_digests.get_mut(i as usize)) {
+            *x = d;
+        }
+    }
+    Ok(Baked { bytes: file, report, vertex_origin: vorig, face_origin: forig, view_digests })
 }

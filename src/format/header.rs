@@ -118,7 +118,7 @@ impl Header {
             });
         }
         let header_len = c.u32("header_len")?;
-        if header_len < HEADER_LEN || header_len > 1 << 16 {
+        if !(HEADER_LEN..=1 << 16).contains(&header_len) {
             return Err(DecodeError {
                 offset: 8,
                 kind: DecodeErrorKind::OutOfRange { what: "header_len", value: header_len as u64, max: 1 << 16 },
@@ -204,7 +204,7 @@ impl Header {
         if step_full == 0 || step_full > 1 << 30 {
             return Err(err(40, "step_full", step_full, 1 << 30));
         }
-        if !(cell > 0.0) || tolerance_rel_mu < 0.0 {
+        if cell.is_nan() || cell <= 0.0 || tolerance_rel_mu < 0.0 {
             return Err(DecodeError { offset: 72, kind: DecodeErrorKind::NotFinite { what: "cell (must be > 0)" } });
         }
         let h = Header {
@@ -367,7 +367,7 @@ pub fn parse_index(data: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> R
         if e.records < levels || e.records > e.decompressed_len || e.compressed_len == 0 {
             return Err(bad("chunk records", e.records as u64, levels as u64));
         }
-        if !(e.error_end >= 0.0) || e.error_end > err_prev {
+        if e.error_end.is_nan() || e.error_end < 0.0 || e.error_end > err_prev {
             return Err(DecodeError {
                 offset: e_at + 28,
                 kind: DecodeErrorKind::OutOfRange {
@@ -427,7 +427,7 @@ pub fn parse_levels(data: &[u8], at: u64, h: &Header) -> Result<Vec<(u32, f32)>,
         let e = c.f32("level error")?;
         let (pq, pe) = out.last().copied().unwrap_or((0, f32::INFINITY));
         let ok_q = if i == 0 { q == h.quads_base } else { q > pq && q <= h.quads_full };
-        if !ok_q || !(e >= 0.0) || e > pe {
+        if !ok_q || e.is_nan() || e < 0.0 || e > pe {
             return Err(DecodeError {
                 offset: e_at,
                 kind: DecodeErrorKind::OutOfRange { what: "level entry", value: q as u64, max: h.quads_full as u64 },

@@ -387,14 +387,26 @@ impl LevelMesh {
                 (j, Some(n))
             }
             Form::BorderCount => {
-                if s.sel == 0 || s.sel > val {
+                if (s.sel == 0 && s.side_exists) || s.sel > val {
                     return Err(bad_fan(0, s.sel));
+                }
+                if s.sel == 0 {
+                    // no face moves: the new quad hangs on `k`'s outgoing border edge
+                    let co = out_border().ok_or(RecordFault::Border { vertex: k })?;
+                    cs.clear();
+                    return Ok((NONE, self.out(co), NONE, co));
                 }
                 (u32::MAX, Some(s.sel))
             }
             Form::FaceBorder => {
-                if s.sel >= val {
+                if s.sel > val || (s.sel == val && s.side_exists) {
                     return Err(bad_fan(s.sel, 0));
+                }
+                if s.sel == val {
+                    // no face moves: the new quad hangs on `k`'s incoming border edge
+                    let ci = in_border().ok_or(RecordFault::Border { vertex: k })?;
+                    cs.clear();
+                    return Ok((self.inn(ci), NONE, ci, NONE));
                 }
                 (s.sel, None)
             }
@@ -419,16 +431,24 @@ impl LevelMesh {
         cs.clear();
         cs.push(first);
         let mut last = first;
+        let mut wrapped = false;
         loop {
             if count.is_some_and(|n| cs.len() as u32 == n) {
                 break;
             }
-            let c = self.succ(last);
+            let mut c = self.succ(last);
             if c == NONE {
                 if count.is_none() {
                     break;
                 }
-                return Err(RecordFault::BadWalk { vertex: k });
+                // A face-count walk that reaches `k`'s incoming border edge continues at its
+                // face on the outgoing border edge, once: the fan of a border vertex that
+                // was merged with an interior one is the two ends of the chain (spec §8.3).
+                if s.form != Form::FaceCount || wrapped {
+                    return Err(RecordFault::BadWalk { vertex: k });
+                }
+                wrapped = true;
+                c = out_border().ok_or(RecordFault::BadWalk { vertex: k })?;
             }
             if c == first || cs.len() as u32 >= val {
                 return Err(RecordFault::BadWalk { vertex: k });

@@ -172,6 +172,21 @@ pub struct Baked {
     pub vertex_origin: Vec<u32>,
     /// For each face id of the file, the input mesh's face.
     pub face_origin: Vec<u32>,
+    /// The writer's own view of every level as a [`view_digest`]: entry `n - quads_base`
+    /// is level `n` (for tests: a reader's level must hash the same).
+    pub view_digests: Vec<u64>,
+}
+
+/// An order-independent digest of a level (its live faces with their corners in order and
+/// its vertices with their grid positions), in the input mesh's ids: `quads` and
+/// `positions` in file ids, mapped through `vertex_origin` and `face_origin` of [`Baked`].
+/// Two levels with the same digest are, up to a 64-bit hash collision, the same mesh.
+#[doc(hidden)]
+pub fn view_digest(quads: &[[u32; 4]], positions: &[[i32; 3]], vertex_origin: &[u32], face_origin: &[u32]) -> u64 {
+    let faces =
+        quads.iter().enumerate().map(|(f, q)| writer::face_hash(face_origin[f], q.map(|v| vertex_origin[v as usize])));
+    let verts = positions.iter().enumerate().map(|(v, &p)| writer::vertex_hash(vertex_origin[v], p));
+    faces.chain(verts).fold(0u64, u64::wrapping_add)
 }
 
 struct Tee<'a, 'b> {

@@ -18,13 +18,17 @@ pub(crate) const KIND_EDGE_ROTATION: u8 = 3;
 /// How a split chooses the faces that move to the new vertex (spec §8.3).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub(crate) enum Form {
-    /// Start at the `j`-th face of `k`, walk `count` faces.
+    /// Start at the `j`-th face of `k`, walk `count` faces. A walk that reaches `k`'s
+    /// incoming border edge continues, once, at `k`'s face on its outgoing border edge (the
+    /// faces of a border vertex merged into an interior one are the two ends of the chain).
     FaceCount = 0,
     /// Start at `k`'s face on its outgoing border edge, walk `count` faces; corner `b` is a
-    /// new border corner vertex.
+    /// new border corner vertex. `count` 0 (dangling only): no face moves and `d` is the
+    /// end of `k`'s outgoing border edge.
     BorderCount = 1,
     /// Start at the `j`-th face, walk to `k`'s face on its incoming border edge; corner `d`
-    /// is a new border corner vertex.
+    /// is a new border corner vertex. `j` equal to `k`'s valence (dangling only): no face
+    /// moves and `b` is the start of `k`'s incoming border edge.
     FaceBorder = 2,
     /// No face moves: the new quad fills `k`'s border gap.
     Gap = 3,

@@ -106,6 +106,27 @@ pub(crate) struct Pass {
     next_sample: u32,
     /// Error samples `(quads, max distance)`, coarsening order.
     pub samples: Vec<(u32, f64)>,
+    /// [`view_digest`](super::view_digest) of the current view, kept up to date.
+    digest: u64,
+    /// The digest of every level `(quads, digest)`, coarsening order.
+    pub digests: Vec<(u32, u64)>,
+}
+
+#[inline]
+fn mix(mut x: u64) -> u64 {
+    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    x ^ (x >> 31)
+}
+
+/// The digest term of live face `f` (input id) with corners `q` (input ids).
+pub(crate) fn face_hash(f: u32, q: [u32; 4]) -> u64 {
+    q.iter().fold(mix(f as u64 ^ 0xf00d_0000_0000_0000), |h, &c| mix(h ^ c as u64))
+}
+
+/// The digest term of live vertex `v` (input id) at grid position `p`.
+pub(crate) fn vertex_hash(v: u32, p: [i32; 3]) -> u64 {
+    p.iter().fold(mix(v as u64 ^ 0x7e57_0000_0000_0000), |h, &c| mix(h ^ c as u32 as u64))
 }
 
 /// Error samples are taken every quarter octave of quad count.
@@ -155,6 +176,36 @@ impl Pass {
             },
             next_sample: (quads_full as f64 * SAMPLE_RATIO) as u32,
             samples: Vec::new(),
+            digest: 0,
+            digests: Vec::new(),
+        }
+        .with_digest()
+    }
+
+    fn with_digest(mut self) -> Pass {
+        let faces = self.faces.iter().enumerate().map(|(f, &q)| face_hash(f as u32, q));
+        let verts = self.view.iter().enumerate().map(|(v, &p)| vertex_hash(v as u32, p));
+        self.digest = faces.chain(verts).fold(0u64, u64::wrapping_add);
+        self.digests.push((self.quads_full, self.digest));
+        self
+    }
+
+    /// Sets the corners of live face `f`.
+    fn set_face(&mut self, f: u32, q: [u32; 4]) {
+        let old = std::mem::replace(&mut self.faces[f as usize], q);
+        self.digest = self.digest.wrapping_sub(face_hash(f, old)).wrapping_add(face_hash(f, q));
+    }
+
+    /// Sets the view position of live vertex `v`.
+    fn set_view(&mut self, v: u32, p: [i32; 3]) {
+        let old = std::mem::replace(&mut self.view[v as usize], p);
+        self.digest = self.digest.wrapping_sub(vertex_hash(v, old)).wrapping_add(vertex_hash(v, p));
+    }
+
+    fn push_digest(&mut self) {
+        match self.digests.last_mut() {
+            Some(last) if last.0 == self.quads => last.1 = self.digest,
+            _ => self.digests.push((self.quads, self.digest)),
         }
     }
 
@@ -206,7 +257,7 @@ impl Pass {
         let (base, bp) = if d2(mid) <= d2(kf) { (Base::Mid, mid) } else { (Base::Keep, kf) };
         t.base = base;
         t.r = self.steps_toward(bp, target, s);
-        self.view[k as usize] = std::array::from_fn(|a| (bp[a] as i64 + t.r[a] as i64 * s) as i32);
+        self.set_view(k, std::array::from_fn(|a| (bp[a] as i64 + t.r[a] as i64 * s) as i32));
         let dk = self.dist(k);
         self.stats.max_dev = self.stats.max_dev.max(dk);
         self.stats.max_dev_rel_mu = self.stats.max_dev_rel_mu.max(dk / mu);
@@ -222,8 +273,8 @@ impl Pass {
                 let q = self.quant.quantize(self.truep[v as usize]);
                 let delta = self.steps_toward(self.view[v as usize], q, s);
                 if delta != [0; 3] {
-                    let p = &mut self.view[v as usize];
-                    *p = std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32);
+                    let p = self.view[v as usize];
+                    self.set_view(v, std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32));
                     t.moves.push((v, delta));
                     d = self.dist(v);
                 }
@@ -234,6 +285,7 @@ impl Pass {
         dirty.clear();
         self.dirty = dirty;
         self.trans.push(t);
+        self.push_digest();
         if n <= self.next_sample {
             self.sample(n);
             self.next_sample = (n as f64 * SAMPLE_RATIO) as u32;
@@ -277,7 +329,7 @@ impl Pass {
         self.close_level();
         for rot in std::mem::take(&mut self.pending).iter().rev() {
             for &(f, before, _) in rot.faces.iter().rev() {
-                self.faces[f as usize] = before;
+                self.set_face(f, before);
             }
         }
         let Some(mut last) = self.trans.pop() else { return };
@@ -296,16 +348,12 @@ impl Pass {
                 let q = self.quant.quantize(self.truep[v as usize]);
                 let delta = self.steps_toward(self.view[v as usize], q, s);
                 if delta != [0; 3] {
-                    let p = &mut self.view[v as usize];
-                    *p = std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32);
+                    let p = self.view[v as usize];
+                    self.set_view(v, std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32));
                     if v == last.keep {
-                        for a in 0..3 {
-                            last.r[a] += delta[a];
-                        }
+                        last.r.iter_mut().zip(delta).for_each(|(r, x)| *r += x);
                     } else if let Some(m) = last.moves.iter_mut().find(|m| m.0 == v) {
-                        for a in 0..3 {
-                            m.1[a] += delta[a];
-                        }
+                        m.1.iter_mut().zip(delta).for_each(|(r, x)| *r += x);
                     } else {
                         last.moves.push((v, delta));
                     }
@@ -317,6 +365,7 @@ impl Pass {
         }
         last.moves.retain(|m| m.1 != [0; 3]);
         self.trans.push(last);
+        self.push_digest();
         self.sample(n);
     }
 
@@ -354,7 +403,7 @@ impl OpSink for Pass {
                         return self
                             .fail(BakeError::Internal { quads: self.quads, detail: format!("rewrite of face {f}") });
                     }
-                    self.faces[f] = fc.after;
+                    self.set_face(fc.face, fc.after);
                     faces.push((fc.face, fc.before, fc.after));
                 }
                 let centre = match w.kind {
@@ -386,11 +435,14 @@ impl OpSink for Pass {
                         .fail(BakeError::Internal { quads: self.quads, detail: format!("collapse of face {f}") });
                 }
                 self.face_alive[f] = false;
+                self.digest = self.digest.wrapping_sub(face_hash(c.face, c.corners));
                 let renamed = c.renamed.iter().map(|&g| (g, self.faces[g as usize])).collect();
                 for &g in &c.renamed {
-                    if let Some(x) = self.faces[g as usize].iter_mut().find(|x| **x == c.gone) {
+                    let mut q = self.faces[g as usize];
+                    if let Some(x) = q.iter_mut().find(|x| **x == c.gone) {
                         *x = c.keep;
                     }
+                    self.set_face(g, q);
                 }
                 if cfg!(debug_assertions) {
                     let left: Vec<usize> = (0..self.faces.len())
@@ -410,8 +462,10 @@ impl OpSink for Pass {
                 }
                 let vd = c.dangling.map_or([0; 3], |d| self.view[d as usize]);
                 self.vert_alive[c.gone as usize] = false;
+                self.digest = self.digest.wrapping_sub(vertex_hash(c.gone, self.view[c.gone as usize]));
                 if let Some(d) = c.dangling {
                     self.vert_alive[d as usize] = false;
+                    self.digest = self.digest.wrapping_sub(vertex_hash(d, self.view[d as usize]));
                 }
                 self.truep[c.keep as usize] = c.keep_to;
                 self.mark(c.keep);
