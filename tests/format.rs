@@ -263,3 +263,71 @@ fn open_maps_the_file() {
     assert_eq!(lod.to_quad_mesh().unwrap().quad_count(), 64);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `m` with every vertex moved by up to `amp` times the mean edge length, reproducibly.
+fn jittered(m: &QuadMesh, amp: f64, seed: u64) -> QuadMesh {
+    let edge: f64 = {
+        let (mut sum, mut n) = (0.0, 0);
+        for q in m.faces() {
+            for i in 0..4 {
+                sum += m.position(q[i]).distance(m.position(q[(i + 1) % 4]));
+                n += 1;
+            }
+        }
+        sum / n.max(1) as f64
+    };
+    let mut h = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut r = move || {
+        h ^= h << 13;
+        h ^= h >> 7;
+        h ^= h << 17;
+        (h % 2001) as f64 / 1000.0 - 1.0
+    };
+    let p: Vec<glam::DVec3> =
+        m.positions().iter().map(|&p| p + glam::DVec3::new(r(), r(), r()) * (amp * edge)).collect();
+    QuadMesh::from_faces(p, &m.faces().collect::<Vec<_>>()).unwrap()
+}
+
+fn random_mesh(kind: u8, a: u32, b: u32) -> QuadMesh {
+    match kind % 8 {
+        0 => common::grid(a + 1, b + 1),
+        1 => common::grid_with_hole(2 * a.max(2) + 2, 2),
+        2 => common::torus(a.max(3) + 3, b.max(3)),
+        3 => common::cylinder(a.max(3), b.max(1)),
+        4 => common::cube(a.clamp(1, 5), true),
+        5 => common::cube(a.clamp(1, 5), false),
+        6 => common::wavy(a + 3, 0.5),
+        _ => common::pillow(a.clamp(2, 6)),
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    /// Random small quad meshes and bake options: every level exact both ways.
+    #[test]
+    fn random_meshes_and_options_are_exact_at_every_level(
+        kind in 0u8..8,
+        a in 1u32..12,
+        b in 1u32..10,
+        amp in 0.0f64..0.2,
+        seed in proptest::prelude::any::<u64>(),
+        tol in 0.02f64..1.5,
+        bits in 8u8..=24,
+        chunk in 1u32..200,
+        base in proptest::option::of(1usize..60),
+    ) {
+        let m0 = jittered(&random_mesh(kind, a, b), amp, seed);
+        let opts = BakeOptions {
+            tolerance_rel_mu: tol,
+            bits_per_axis: bits,
+            chunk_records: chunk,
+            base_quads: base,
+            zstd_level: 3,
+            ..BakeOptions::default()
+        };
+        let (baked, log) = bake_logged(&m0, &opts);
+        let levels = check_exact("random", &m0, &baked, &log, tol, 1);
+        proptest::prop_assert_eq!(levels, baked.report.quads_full - baked.report.quads_base + 1);
+    }
+}
