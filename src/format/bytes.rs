@@ -168,7 +168,19 @@ impl<'a> Cursor<'a> {
     /// encodings (a final zero group after the first byte) are rejected so every value has
     /// one encoding.
     #[inline]
+    #[inline]
     pub fn varint(&mut self, what: &'static str) -> Result<u64, DecodeError> {
+        if let Some(&b) = self.data.get(self.pos) {
+            if b < 0x80 {
+                self.pos += 1;
+                return Ok(b as u64);
+            }
+        }
+        self.varint_slow(what)
+    }
+
+    #[inline(never)]
+    fn varint_slow(&mut self, what: &'static str) -> Result<u64, DecodeError> {
         let at = self.offset();
         let mut v: u64 = 0;
         for i in 0..10 {

@@ -33,6 +33,9 @@ pub(crate) struct LevelMesh {
     head: Vec<u32>,
     /// Next corner of the same vertex.
     link: Vec<u32>,
+    /// Previous corner of the same vertex (`NONE`: `c` is the head), so a corner leaves its
+    /// list in O(1).
+    back: Vec<u32>,
     /// Largest grid coordinate (`2^bits - 1`).
     pub grid_max: u32,
     /// Lowest and one-past-highest vertex changed since [`Self::take_changes`].
@@ -88,6 +91,7 @@ impl LevelMesh {
         self.head.reserve(v.saturating_sub(self.head.len()));
         self.corners.reserve((4 * f).saturating_sub(self.corners.len()));
         self.link.reserve((4 * f).saturating_sub(self.link.len()));
+        self.back.reserve((4 * f).saturating_sub(self.back.len()));
     }
 
     #[inline]
@@ -140,6 +144,7 @@ impl LevelMesh {
             let c = 4 * f + i as u32;
             self.corners.push(v);
             self.link.push(NONE);
+            self.back.push(NONE);
             self.attach(c, v);
         }
         self.touch_f(f);
@@ -152,6 +157,7 @@ impl LevelMesh {
         }
         self.corners.truncate(4 * f as usize);
         self.link.truncate(4 * f as usize);
+        self.back.truncate(4 * f as usize);
         self.touch_f(f);
     }
 
@@ -165,25 +171,25 @@ impl LevelMesh {
     #[inline]
     fn attach(&mut self, c: u32, v: u32) {
         self.corners[c as usize] = v;
-        self.link[c as usize] = self.head[v as usize];
+        let h = self.head[v as usize];
+        self.link[c as usize] = h;
+        self.back[c as usize] = NONE;
+        if h != NONE {
+            self.back[h as usize] = c;
+        }
         self.head[v as usize] = c;
     }
 
     #[inline]
     fn detach(&mut self, c: u32) {
-        let v = self.corners[c as usize];
-        let mut p = self.head[v as usize];
-        if p == c {
-            self.head[v as usize] = self.link[c as usize];
-            return;
+        let (p, n) = (self.back[c as usize], self.link[c as usize]);
+        if p == NONE {
+            self.head[self.corners[c as usize] as usize] = n;
+        } else {
+            self.link[p as usize] = n;
         }
-        while p != NONE {
-            let n = self.link[p as usize];
-            if n == c {
-                self.link[p as usize] = self.link[c as usize];
-                return;
-            }
-            p = n;
+        if n != NONE {
+            self.back[n as usize] = p;
         }
     }
 
