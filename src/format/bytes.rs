@@ -168,7 +168,6 @@ impl<'a> Cursor<'a> {
     /// encodings (a final zero group after the first byte) are rejected so every value has
     /// one encoding.
     #[inline]
-    #[inline]
     pub fn varint(&mut self, what: &'static str) -> Result<u64, DecodeError> {
         if let Some(&b) = self.data.get(self.pos) {
             if b < 0x80 {

@@ -375,7 +375,7 @@ impl Lod {
         }
         let Some(Zstd(d)) = self.zstd.as_mut() else { unreachable!("set above") };
         self.parsed_chunk = None;
-        scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format!("chunk {c}"), at)?;
+        scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
         let start = (self.chunk_vertices_start(c), self.chunk_start(c));
         parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), &mut self.parsed)?;
         if self.parsed.records.len() != e.records as usize {

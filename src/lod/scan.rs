@@ -207,7 +207,7 @@ fn decode_base(payload: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> Re
     let mut d = zstd::bulk::Decompressor::new().map_err(|e| {
         err(at, DecodeErrorKind::Decompress { what: "base mesh".into(), expected: n as u64, detail: e.to_string() })
     })?;
-    decompress(&mut d, &payload[4..], n, &mut raw, "base mesh", at + 4)?;
+    decompress(&mut d, &payload[4..], n, &mut raw, &"base mesh", at + 4)?;
     let mut m = LevelMesh::new(h.quant.bits);
     crate::format::base::decode_pub(&raw, at + 4, h.quads_base, h.vertices_base, &mut m)?;
     Ok(m)
@@ -219,7 +219,7 @@ pub(crate) fn decompress(
     src: &[u8],
     n: u32,
     out: &mut Vec<u8>,
-    what: &str,
+    what: &dyn std::fmt::Display,
     at: u64,
 ) -> Result<(), DecodeError> {
     let bad =
