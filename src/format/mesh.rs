@@ -44,6 +44,9 @@ pub(crate) struct LevelMesh {
     pub changed_f: (u32, u32),
     scratch: Vec<u32>,
     scratch2: Vec<u32>,
+    /// Outgoing / incoming neighbour of each corner a validity check looks at.
+    check_out: Vec<u32>,
+    check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
     touched: Vec<u32>,
 }
@@ -783,13 +786,18 @@ impl LevelMesh {
     /// (interior) or one chain (border).
     pub fn check_vertex(&mut self, v: u32) -> Result<(), RecordFault> {
         let mut cs = std::mem::take(&mut self.scratch);
+        let (mut outs, mut inns) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
         self.corners_of(v, &mut cs);
-        let r = self.check_vertex_in(v, &cs);
+        let r = self.check_vertex_in(v, &cs, &mut outs, &mut inns);
         self.scratch = cs;
+        (self.check_out, self.check_inn) = (outs, inns);
         r
     }
 
-    fn check_vertex_in(&self, v: u32, cs: &[u32]) -> Result<(), RecordFault> {
+    /// The checks of [`Self::check_vertex`]; `succ` and `pred` are looked up among the
+    /// corners' neighbours gathered once into `outs` and `inns` (the same answers: the
+    /// neighbours are checked distinct first).
+    fn check_vertex_in(&self, v: u32, cs: &[u32], outs: &mut Vec<u32>, inns: &mut Vec<u32>) -> Result<(), RecordFault> {
         let n = cs.len();
         if n == 0 {
             return Err(RecordFault::NonManifold { vertex: v });
@@ -807,28 +815,35 @@ impl LevelMesh {
                 }
             }
         }
-        for (i, &a) in cs.iter().enumerate() {
-            for &b in &cs[i + 1..] {
-                if self.out(a) == self.out(b) || self.inn(a) == self.inn(b) {
+        outs.clear();
+        inns.clear();
+        outs.extend(cs.iter().map(|&c| self.out(c)));
+        inns.extend(cs.iter().map(|&c| self.inn(c)));
+        for i in 0..n {
+            for j in i + 1..n {
+                if outs[i] == outs[j] || inns[i] == inns[j] {
                     return Err(RecordFault::NonManifold { vertex: v });
                 }
             }
         }
-        let mut starts = cs.iter().copied().filter(|&c| self.pred(c) == NONE);
+        // pred(i): the corner whose incoming edge starts where i's outgoing edge ends;
+        // succ(i): the corner whose outgoing edge ends where i's incoming edge starts
+        let succ = |i: usize| outs.iter().position(|&o| o == inns[i]);
+        let mut starts = (0..n).filter(|&i| !inns.contains(&outs[i]));
         let border = starts.next();
         if starts.next().is_some() {
             return Err(RecordFault::NonManifold { vertex: v });
         }
-        let first = border.unwrap_or(cs[0]);
+        let first = border.unwrap_or(0);
         let mut c = first;
         for _ in 1..n {
-            c = self.succ(c);
-            if c == NONE || c == first {
-                return Err(RecordFault::NonManifold { vertex: v });
+            match succ(c) {
+                Some(x) if x != first => c = x,
+                _ => return Err(RecordFault::NonManifold { vertex: v }),
             }
         }
-        let end = self.succ(c);
-        if (border.is_none() && end != first) || (border.is_some() && end != NONE) {
+        let end = succ(c);
+        if (border.is_none() && end != Some(first)) || (border.is_some() && end.is_some()) {
             return Err(RecordFault::NonManifold { vertex: v });
         }
         Ok(())
