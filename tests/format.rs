@@ -30,38 +30,40 @@ pub fn bake_logged(m0: &QuadMesh, opts: &BakeOptions) -> (Baked, OpLog) {
     (baked, log)
 }
 
+/// A level as a reader shows it: quad count, quads, grid positions.
+type Snapshot = (usize, Vec<[u32; 4]>, Vec<[i32; 3]>);
+
 /// The exactness claims of issue 5 for one mesh, at every level (`every == 1`) or every
 /// `every`-th level plus base and full:
 /// - coarsening from the full level to n and refining from the base to n agree bit for bit;
+/// - that level is the writer's own view of level n ([`Baked::view_digests`]);
 /// - the faces of level n are the simplifier's faces at n (ids mapped), corners in order;
 /// - every position is within the documented bound of the simplifier's position at n;
 /// - the full level is M0 on the grid.
 ///
 /// Returns the number of levels compared.
 pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f64, every: usize) -> usize {
+    let every = every.max(1);
     let mut lod = Lod::from_bytes(baked.bytes.clone()).unwrap_or_else(|e| panic!("{name}: {e}"));
     let (base, full) = (lod.base_quads(), lod.full_quads());
     assert_eq!(full, m0.quad_count(), "{name}");
+    assert_eq!(baked.view_digests.len(), full - base + 1, "{name}");
+    let vo = &baked.vertex_origin;
+    let fo = &baked.face_origin;
+    let digest = |lod: &Lod| quadlod::format::view_digest(lod.quads(), lod.positions_raw(), vo, fo);
+    assert_eq!(digest(&lod), baked.view_digests[0], "{name}: the base is not the writer's base");
     lod.set_quad_count(full).unwrap_or_else(|e| panic!("{name}: refine to full: {e}"));
     let q = *lod.quant();
     // full level = M0 on the grid
-    let vo = &baked.vertex_origin;
-    let fo = &baked.face_origin;
     for (f, quad) in lod.quads().iter().enumerate() {
         assert_eq!(quad.map(|v| vo[v as usize]), m0.face(fo[f]), "{name}: full face {f}");
     }
     for (v, &p) in lod.positions_raw().iter().enumerate() {
         assert_eq!(p, q.quantize(m0.position(vo[v])), "{name}: full vertex {v}");
     }
+    assert_eq!(lod.vertex_count(), m0.vertex_count(), "{name}");
+    assert_eq!(digest(&lod), baked.view_digests[full - base], "{name}: full level");
     // the simplifier's levels, replayed from the log in coarsening order
-    let area: f64 = {
-        let t = m0.triangulate_shorter_diagonal();
-        t.iter()
-            .map(|t| {
-                0.5 * (m0.position(t[1]) - m0.position(t[0])).cross(m0.position(t[2]) - m0.position(t[0])).length()
-            })
-            .sum()
-    };
     let area_quads: f64 = (0..m0.quad_count() as u32)
         .map(|f| {
             let [p0, p1, p2, p3] = m0.face_positions(f);
@@ -71,14 +73,12 @@ pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f
                 + (p2 - p1).cross(p3 - p1).length())
         })
         .sum();
-    let _ = area;
     let mut st = FaceState::from_quad_mesh(m0);
     let mut n = full;
-    let mut snapshots: Vec<(usize, Vec<[u32; 4]>, Vec<[i32; 3]>)> = Vec::new();
+    let mut snapshots: Vec<Snapshot> = vec![(full, lod.quads().to_vec(), lod.positions_raw().to_vec())];
     let recs = &log.records;
     let mut i = 0;
-    let mut compared = 0;
-    // records of the log up to the first collapse belong to the first transition
+    let mut compared = 1;
     while n > base {
         // apply records until one makes the quad count n - 1, then the moves after it
         loop {
@@ -89,22 +89,22 @@ pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f
                 break;
             }
         }
-        while i < recs.len() && matches!(recs[i], Record::Move(_)) && (n - 1 > base || true) {
-            // moves after the last collapse that follow trailing rotations are not part of
-            // the base level's connectivity; positions still count (checked below only up to
-            // the base, where trailing rotations are excluded)
+        while i < recs.len() && matches!(recs[i], Record::Move(_)) {
             st.apply(i, &recs[i]).unwrap();
             i += 1;
         }
         n -= 1;
         lod.set_quad_count(n).unwrap_or_else(|e| panic!("{name}: coarsen to {n}: {e}"));
         if n == base || (full - n) % every == 0 {
+            assert_eq!(digest(&lod), baked.view_digests[n - base], "{name} level {n}: not the writer's view");
+            // rotations after the last collapse are not part of the base level; moves after
+            // them still count for its positions
             let trailing_rot = n == base && recs[i..].iter().any(|r| matches!(r, Record::Rewrite(_)));
             let mut stb = st.clone();
             if n == base {
-                for j in i..recs.len() {
-                    if let Record::Move(_) = recs[j] {
-                        stb.apply(j, &recs[j]).unwrap();
+                for (j, r) in recs.iter().enumerate().skip(i) {
+                    if let Record::Move(_) = r {
+                        stb.apply(j, r).unwrap();
                     }
                 }
             }
@@ -262,4 +262,72 @@ fn open_maps_the_file() {
     lod.set_quad_count(64).unwrap();
     assert_eq!(lod.to_quad_mesh().unwrap().quad_count(), 64);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `m` with every vertex moved by up to `amp` times the mean edge length, reproducibly.
+fn jittered(m: &QuadMesh, amp: f64, seed: u64) -> QuadMesh {
+    let edge: f64 = {
+        let (mut sum, mut n) = (0.0, 0);
+        for q in m.faces() {
+            for i in 0..4 {
+                sum += m.position(q[i]).distance(m.position(q[(i + 1) % 4]));
+                n += 1;
+            }
+        }
+        sum / n.max(1) as f64
+    };
+    let mut h = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+    let mut r = move || {
+        h ^= h << 13;
+        h ^= h >> 7;
+        h ^= h << 17;
+        (h % 2001) as f64 / 1000.0 - 1.0
+    };
+    let p: Vec<glam::DVec3> =
+        m.positions().iter().map(|&p| p + glam::DVec3::new(r(), r(), r()) * (amp * edge)).collect();
+    QuadMesh::from_faces(p, &m.faces().collect::<Vec<_>>()).unwrap()
+}
+
+fn random_mesh(kind: u8, a: u32, b: u32) -> QuadMesh {
+    match kind % 8 {
+        0 => common::grid(a + 1, b + 1),
+        1 => common::grid_with_hole(2 * a.max(2) + 2, 2),
+        2 => common::torus(a.max(3) + 3, b.max(3)),
+        3 => common::cylinder(a.max(3), b.max(1)),
+        4 => common::cube(a.clamp(1, 5), true),
+        5 => common::cube(a.clamp(1, 5), false),
+        6 => common::wavy(a + 3, 0.5),
+        _ => common::pillow(a.clamp(2, 6)),
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 64, ..Default::default() })]
+
+    /// Random small quad meshes and bake options: every level exact both ways.
+    #[test]
+    fn random_meshes_and_options_are_exact_at_every_level(
+        kind in 0u8..8,
+        a in 1u32..12,
+        b in 1u32..10,
+        amp in 0.0f64..0.2,
+        seed in proptest::prelude::any::<u64>(),
+        tol in 0.02f64..1.5,
+        bits in 8u8..=24,
+        chunk in 1u32..200,
+        base in proptest::option::of(1usize..60),
+    ) {
+        let m0 = jittered(&random_mesh(kind, a, b), amp, seed);
+        let opts = BakeOptions {
+            tolerance_rel_mu: tol,
+            bits_per_axis: bits,
+            chunk_records: chunk,
+            base_quads: base,
+            zstd_level: 3,
+            ..BakeOptions::default()
+        };
+        let (baked, log) = bake_logged(&m0, &opts);
+        let levels = check_exact("random", &m0, &baked, &log, tol, 1);
+        proptest::prop_assert_eq!(levels, baked.report.quads_full - baked.report.quads_base + 1);
+    }
 }

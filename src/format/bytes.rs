@@ -169,6 +169,17 @@ impl<'a> Cursor<'a> {
     /// one encoding.
     #[inline]
     pub fn varint(&mut self, what: &'static str) -> Result<u64, DecodeError> {
+        if let Some(&b) = self.data.get(self.pos) {
+            if b < 0x80 {
+                self.pos += 1;
+                return Ok(b as u64);
+            }
+        }
+        self.varint_slow(what)
+    }
+
+    #[inline(never)]
+    fn varint_slow(&mut self, what: &'static str) -> Result<u64, DecodeError> {
         let at = self.offset();
         let mut v: u64 = 0;
         for i in 0..10 {

@@ -33,6 +33,9 @@ pub(crate) struct LevelMesh {
     head: Vec<u32>,
     /// Next corner of the same vertex.
     link: Vec<u32>,
+    /// Previous corner of the same vertex (`NONE`: `c` is the head), so a corner leaves its
+    /// list in O(1).
+    back: Vec<u32>,
     /// Largest grid coordinate (`2^bits - 1`).
     pub grid_max: u32,
     /// Lowest and one-past-highest vertex changed since [`Self::take_changes`].
@@ -41,6 +44,9 @@ pub(crate) struct LevelMesh {
     pub changed_f: (u32, u32),
     scratch: Vec<u32>,
     scratch2: Vec<u32>,
+    /// Outgoing / incoming neighbour of each corner a validity check looks at.
+    check_out: Vec<u32>,
+    check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
     touched: Vec<u32>,
 }
@@ -88,6 +94,7 @@ impl LevelMesh {
         self.head.reserve(v.saturating_sub(self.head.len()));
         self.corners.reserve((4 * f).saturating_sub(self.corners.len()));
         self.link.reserve((4 * f).saturating_sub(self.link.len()));
+        self.back.reserve((4 * f).saturating_sub(self.back.len()));
     }
 
     #[inline]
@@ -140,6 +147,7 @@ impl LevelMesh {
             let c = 4 * f + i as u32;
             self.corners.push(v);
             self.link.push(NONE);
+            self.back.push(NONE);
             self.attach(c, v);
         }
         self.touch_f(f);
@@ -152,6 +160,7 @@ impl LevelMesh {
         }
         self.corners.truncate(4 * f as usize);
         self.link.truncate(4 * f as usize);
+        self.back.truncate(4 * f as usize);
         self.touch_f(f);
     }
 
@@ -165,25 +174,25 @@ impl LevelMesh {
     #[inline]
     fn attach(&mut self, c: u32, v: u32) {
         self.corners[c as usize] = v;
-        self.link[c as usize] = self.head[v as usize];
+        let h = self.head[v as usize];
+        self.link[c as usize] = h;
+        self.back[c as usize] = NONE;
+        if h != NONE {
+            self.back[h as usize] = c;
+        }
         self.head[v as usize] = c;
     }
 
     #[inline]
     fn detach(&mut self, c: u32) {
-        let v = self.corners[c as usize];
-        let mut p = self.head[v as usize];
-        if p == c {
-            self.head[v as usize] = self.link[c as usize];
-            return;
+        let (p, n) = (self.back[c as usize], self.link[c as usize]);
+        if p == NONE {
+            self.head[self.corners[c as usize] as usize] = n;
+        } else {
+            self.link[p as usize] = n;
         }
-        while p != NONE {
-            let n = self.link[p as usize];
-            if n == c {
-                self.link[p as usize] = self.link[c as usize];
-                return;
-            }
-            p = n;
+        if n != NONE {
+            self.back[n as usize] = p;
         }
     }
 
@@ -387,14 +396,26 @@ impl LevelMesh {
                 (j, Some(n))
             }
             Form::BorderCount => {
-                if s.sel == 0 || s.sel > val {
+                if (s.sel == 0 && s.side_exists) || s.sel > val {
                     return Err(bad_fan(0, s.sel));
+                }
+                if s.sel == 0 {
+                    // no face moves: the new quad hangs on `k`'s outgoing border edge
+                    let co = out_border().ok_or(RecordFault::Border { vertex: k })?;
+                    cs.clear();
+                    return Ok((NONE, self.out(co), NONE, co));
                 }
                 (u32::MAX, Some(s.sel))
             }
             Form::FaceBorder => {
-                if s.sel >= val {
+                if s.sel > val || (s.sel == val && s.side_exists) {
                     return Err(bad_fan(s.sel, 0));
+                }
+                if s.sel == val {
+                    // no face moves: the new quad hangs on `k`'s incoming border edge
+                    let ci = in_border().ok_or(RecordFault::Border { vertex: k })?;
+                    cs.clear();
+                    return Ok((self.inn(ci), NONE, ci, NONE));
                 }
                 (s.sel, None)
             }
@@ -419,16 +440,24 @@ impl LevelMesh {
         cs.clear();
         cs.push(first);
         let mut last = first;
+        let mut wrapped = false;
         loop {
             if count.is_some_and(|n| cs.len() as u32 == n) {
                 break;
             }
-            let c = self.succ(last);
+            let mut c = self.succ(last);
             if c == NONE {
                 if count.is_none() {
                     break;
                 }
-                return Err(RecordFault::BadWalk { vertex: k });
+                // A face-count walk that reaches `k`'s incoming border edge continues at its
+                // face on the outgoing border edge, once: the fan of a border vertex that
+                // was merged with an interior one is the two ends of the chain (spec §8.3).
+                if s.form != Form::FaceCount || wrapped {
+                    return Err(RecordFault::BadWalk { vertex: k });
+                }
+                wrapped = true;
+                c = out_border().ok_or(RecordFault::BadWalk { vertex: k })?;
             }
             if c == first || cs.len() as u32 >= val {
                 return Err(RecordFault::BadWalk { vertex: k });
@@ -757,13 +786,18 @@ impl LevelMesh {
     /// (interior) or one chain (border).
     pub fn check_vertex(&mut self, v: u32) -> Result<(), RecordFault> {
         let mut cs = std::mem::take(&mut self.scratch);
+        let (mut outs, mut inns) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
         self.corners_of(v, &mut cs);
-        let r = self.check_vertex_in(v, &cs);
+        let r = self.check_vertex_in(v, &cs, &mut outs, &mut inns);
         self.scratch = cs;
+        (self.check_out, self.check_inn) = (outs, inns);
         r
     }
 
-    fn check_vertex_in(&self, v: u32, cs: &[u32]) -> Result<(), RecordFault> {
+    /// The checks of [`Self::check_vertex`]; `succ` and `pred` are looked up among the
+    /// corners' neighbours gathered once into `outs` and `inns` (the same answers: the
+    /// neighbours are checked distinct first).
+    fn check_vertex_in(&self, v: u32, cs: &[u32], outs: &mut Vec<u32>, inns: &mut Vec<u32>) -> Result<(), RecordFault> {
         let n = cs.len();
         if n == 0 {
             return Err(RecordFault::NonManifold { vertex: v });
@@ -781,28 +815,35 @@ impl LevelMesh {
                 }
             }
         }
-        for (i, &a) in cs.iter().enumerate() {
-            for &b in &cs[i + 1..] {
-                if self.out(a) == self.out(b) || self.inn(a) == self.inn(b) {
+        outs.clear();
+        inns.clear();
+        outs.extend(cs.iter().map(|&c| self.out(c)));
+        inns.extend(cs.iter().map(|&c| self.inn(c)));
+        for i in 0..n {
+            for j in i + 1..n {
+                if outs[i] == outs[j] || inns[i] == inns[j] {
                     return Err(RecordFault::NonManifold { vertex: v });
                 }
             }
         }
-        let mut starts = cs.iter().copied().filter(|&c| self.pred(c) == NONE);
+        // pred(i): the corner whose incoming edge starts where i's outgoing edge ends;
+        // succ(i): the corner whose outgoing edge ends where i's incoming edge starts
+        let succ = |i: usize| outs.iter().position(|&o| o == inns[i]);
+        let mut starts = (0..n).filter(|&i| !inns.contains(&outs[i]));
         let border = starts.next();
         if starts.next().is_some() {
             return Err(RecordFault::NonManifold { vertex: v });
         }
-        let first = border.unwrap_or(cs[0]);
+        let first = border.unwrap_or(0);
         let mut c = first;
         for _ in 1..n {
-            c = self.succ(c);
-            if c == NONE || c == first {
-                return Err(RecordFault::NonManifold { vertex: v });
+            match succ(c) {
+                Some(x) if x != first => c = x,
+                _ => return Err(RecordFault::NonManifold { vertex: v }),
             }
         }
-        let end = self.succ(c);
-        if (border.is_none() && end != first) || (border.is_some() && end != NONE) {
+        let end = succ(c);
+        if (border.is_none() && end != Some(first)) || (border.is_some() && end.is_some()) {
             return Err(RecordFault::NonManifold { vertex: v });
         }
         Ok(())
