@@ -50,7 +50,9 @@ def main():
             continue
         base = os.path.splitext(os.path.basename(src))[0]
         m0 = os.path.join(a.out, base + ".m0.obj")
-        subprocess.run([a.bin, "-q", "simplify", src, "--ratio", "1", "-o", m0, "--no-final-smoothing"], check=True, capture_output=True)
+        # the input row: the tri-to-quad conversion of a triangle mesh, or a quad mesh as read
+        if subprocess.run([a.bin, "-q", "quadrangulate", src, m0], capture_output=True).returncode != 0:
+            subprocess.run([a.bin, "-q", "convert", src, m0], check=True, capture_output=True)
         s0 = stats(a.bin, m0, src)
         n0 = s0["counts"]["quads"]
         print(row(base + " (input)", s0))

@@ -13,9 +13,10 @@
 //! the result has an *achieved* length and a *prescribed* relative length, `lambda` at the
 //! closest point of the original to the edge's midpoint (interpolated in its triangle).
 //! Reported: the Pearson correlation of log achieved and log prescribed length over the edges,
-//! and, with the edges sorted by prescribed length and split into halves, the ratio of the
-//! mean achieved lengths of the coarser and the finer half next to the same ratio of the
-//! prescribed values (a map asking for 2x finer edges in one half should give about 2).
+//! and, with the edges split into a finer and a coarser part at the middle of the range of
+//! prescribed values (5th to 95th percentile), the ratio of the mean achieved lengths of the
+//! coarser and the finer part next to the same ratio of the prescribed values (a map asking
+//! for 2x finer edges in one half should give about 2).
 
 use crate::mesh::PolyMesh;
 use crate::surface::TriangleBvh;
@@ -252,8 +253,8 @@ pub fn crease_segments(orig: &PolyMesh, angle_deg: f64) -> Vec<(DVec3, DVec3)> {
 pub struct DensityFidelity {
     /// Pearson correlation of log achieved and log prescribed edge length over the edges.
     pub correlation: f64,
-    /// Mean prescribed length of the edges in the finer half over that of the coarser half
-    /// (the edges sorted by prescribed value and split in two halves).
+    /// Mean prescribed value of the edges in the coarser part over that of the finer part
+    /// (split at the middle of the range of prescribed values; 1 if one part is empty).
     pub prescribed_ratio: f64,
     /// The same ratio of the achieved mean edge lengths.
     pub achieved_ratio: f64,
@@ -304,11 +305,23 @@ pub fn density_fidelity(
         syy += dy * dy;
     }
     let correlation = if sxx > 0.0 && syy > 0.0 { sxy / (sxx * syy).sqrt() } else { 0.0 };
-    // the finer half: the edges with the smaller half of the prescribed values
-    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let (fine, coarse) = pairs.split_at(pairs.len() / 2);
+    // the finer and the coarser part: prescribed values below and above the middle of their
+    // range (5th to 95th percentile, so that a few outliers do not move the split); unlike a
+    // split by edge count, this does not depend on how many edges the result put where
+    let mut vals: Vec<f64> = pairs.iter().map(|p| p.0).collect();
+    vals.sort_by(f64::total_cmp);
+    let pct = |q: f64| vals[((vals.len() - 1) as f64 * q).round() as usize];
+    let split = 0.5 * (pct(0.05) + pct(0.95));
+    let fine: Vec<(f64, f64)> = pairs.iter().copied().filter(|p| p.0 < split).collect();
+    let coarse: Vec<(f64, f64)> = pairs.iter().copied().filter(|p| p.0 >= split).collect();
     let mean = |s: &[(f64, f64)], pick: fn(&(f64, f64)) -> f64| s.iter().map(pick).sum::<f64>() / s.len() as f64;
-    let ratio = |pick: fn(&(f64, f64)) -> f64| mean(coarse, pick) / mean(fine, pick);
+    let ratio = |pick: fn(&(f64, f64)) -> f64| {
+        if fine.is_empty() || coarse.is_empty() {
+            1.0
+        } else {
+            mean(&coarse, pick) / mean(&fine, pick)
+        }
+    };
     Ok(DensityFidelity {
         correlation,
         prescribed_ratio: ratio(|p| p.0),

@@ -199,7 +199,7 @@ fn print_fidelity(out: &mut impl Write, f: &Fidelity) -> std::io::Result<()> {
     if let Some(d) = &f.density {
         writeln!(
             out,
-            "  {:<34} correlation {:.3} over {} edges; coarse/fine half: prescribed {:.3}, achieved {:.3}",
+            "  {:<34} correlation {:.3} over {} edges; coarse/fine part: prescribed {:.3}, achieved {:.3}",
             "density", d.correlation, d.edges, d.prescribed_ratio, d.achieved_ratio
         )?;
     }
