@@ -7,7 +7,7 @@
 //! (|d| - rest) * d / |d|`, with `d` the vector to the other end and `r` the relaxation
 //! step. One spring per incident edge and one per diagonal of each incident quad, equally
 //! weighted, as in objective (1), except that a border vertex's two border edges count
-//! twice (see [`Simplifier::relaxed`]).
+//! twice (see [`Simplifier::relaxed_and_safe`]).
 
 use super::driver::Simplifier;
 use super::work::{next, prev};
@@ -49,8 +49,23 @@ fn spring(from: DVec3, to: DVec3, rest: f64) -> DVec3 {
     }
 }
 
+/// For the quad `x, a, b, c` (normal `(b - x) x (c - a)`), the square of a distance `x` can
+/// move without the test of [`WorkMesh::would_flip_one`](super::work::WorkMesh::would_flip_one)
+/// firing: moving `x` by `e` changes the normal by `e x (c - a)`, at most `|e| |c - a|`, and
+/// the test needs a change of nearly `|n|`; half of `|n| / |c - a|` keeps a wide margin.
+#[inline]
+fn flip_safe_sq(x: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
+    let d = c - a;
+    let dd = d.length_squared();
+    if dd > 0.0 {
+        0.25 * (b - x).cross(d).length_squared() / dd
+    } else {
+        0.0
+    }
+}
+
 impl Simplifier {
-    /// [`Self::relaxed`] with a density map (Sec. 4.1): the rest length of the spring from
+    /// [`Self::relaxed_and_safe`] with a density map (Sec. 4.1): the rest length of the spring from
     /// `v` to `u` is `mu * (lambda_v + lambda_u) / 2` (times sqrt 2 for diagonals).
     fn relaxed_with_density(&self, v: u32) -> DVec3 {
         let m = &self.m;
@@ -78,14 +93,18 @@ impl Simplifier {
         x + f * (self.opts.relaxation / n as f64)
     }
 
-    /// Where the springs pull `v` to, before projection.
-    pub(crate) fn relaxed(&self, v: u32) -> DVec3 {
+    /// Where the springs pull `v` to, before projection, and the square of a radius within which `v` can move without
+    /// turning any quad of its fan over (0 if unknown): see [`flip_safe_sq`].
+    pub(crate) fn relaxed_and_safe(&self, v: u32) -> (DVec3, f64) {
         let m = &self.m;
         let (hv, twin, pos) = (&m.hv, &m.twin, &m.pos);
         let x = pos[v as usize];
         if self.ref_lambda.is_some() {
-            return self.relaxed_with_density(v);
+            return (self.relaxed_with_density(v), 0.0);
         }
+        let mut safe = 0.0;
+        let mut prev_ab: Option<(DVec3, DVec3)> = None;
+        let mut a0 = DVec3::ZERO;
         let rest_e = self.mu;
         let rest_d = std::f64::consts::SQRT_2 * rest_e;
         let mut f = DVec3::ZERO;
@@ -100,6 +119,15 @@ impl Simplifier {
             let w = pos[hv[next(h1) as usize] as usize];
             f += spring(x, u, rest_e) + spring(x, w, rest_d);
             n += 2;
+            // the previous face's last corner is this face's first one
+            match prev_ab {
+                Some((a, b)) => safe = f64::min(safe, flip_safe_sq(x, a, b, u)),
+                None => {
+                    a0 = u;
+                    safe = f64::INFINITY;
+                }
+            }
+            prev_ab = Some((u, w));
             let t = twin[prev(h) as usize];
             if t == INVALID {
                 // border: the last edge, arriving from the previous corner
@@ -111,17 +139,22 @@ impl Simplifier {
                 let u0 = pos[hv[next(first) as usize] as usize];
                 f += spring(x, p, rest_e) * 2.0 + spring(x, u0, rest_e);
                 n += 3;
+                safe = f64::min(safe, flip_safe_sq(x, u, w, p));
                 break;
             }
             if t == first {
+                safe = f64::min(safe, flip_safe_sq(x, u, w, a0));
                 break;
+            }
+            if t == INVALID || prev_ab.is_none() {
+                safe = 0.0;
             }
             h = t;
         }
         if n == 0 {
-            return x;
+            return (x, 0.0);
         }
-        x + f * (self.opts.relaxation / n as f64)
+        (x + f * (self.opts.relaxation / n as f64), safe)
     }
 
     /// Projects `p` onto the constraint of `v` (updating its hint) and returns the result.
@@ -147,9 +180,15 @@ impl Simplifier {
     /// wherever the surface is convex) drags vertices off tips and ridges before the
     /// projection puts them back on the surface: thin tips such as the bunny's ears get cut.
     pub(crate) fn relaxed_tangent(&self, v: u32) -> DVec3 {
+        self.relaxed_tangent_and_safe(v).0
+    }
+
+    /// [`Self::relaxed_tangent`] and the flip-safe radius of [`Self::relaxed_and_safe`].
+    fn relaxed_tangent_and_safe(&self, v: u32) -> (DVec3, f64) {
         let x = self.m.pos[v as usize];
-        let d = self.relaxed(v) - x;
-        match self.cons[v as usize] {
+        let (r, safe) = self.relaxed_and_safe(v);
+        let d = r - x;
+        let p = match self.cons[v as usize] {
             Constraint::Free(t) => {
                 let n = self.reference.normal[t as usize];
                 x + (d - n * d.dot(n))
@@ -159,7 +198,8 @@ impl Simplifier {
                 x + u * d.dot(u)
             }
             Constraint::Pinned => x,
-        }
+        };
+        (p, safe)
     }
 
     /// One smoothing update of `v`; returns how far it moved.
@@ -168,13 +208,14 @@ impl Simplifier {
             return 0.0;
         }
         let old = self.m.pos[v as usize];
-        let p = self.relaxed_tangent(v);
+        let (p, safe) = self.relaxed_tangent_and_safe(v);
         let saved = self.cons[v as usize];
         let mut q = self.constrain(v, p);
         if matches!(saved, Constraint::Free(_)) && self.curves.has_attractors() {
             q = self.attract(v, q);
         }
-        if self.m.would_flip(&[v], q, crate::mesh::INVALID) {
+        // (the test is exact; the safe radius only skips it where it cannot fire)
+        if old.distance_squared(q) >= safe && self.m.would_flip_one(v, q) {
             // a move that turns a quad over is not taken (it would fold the surface)
             self.cons[v as usize] = saved;
             return 0.0;

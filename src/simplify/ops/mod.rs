@@ -49,3 +49,6 @@ pub(crate) enum Reject {
 
 #[cfg(test)]
 pub(crate) mod testutil;
+
+#[cfg(test)]
+mod proptests;
