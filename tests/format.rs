@@ -9,6 +9,7 @@ use quadlod::QuadMesh;
 
 mod hostile;
 mod shared;
+mod vectors;
 
 pub fn fixtures() -> Vec<(&'static str, QuadMesh)> {
     vec![

@@ -118,7 +118,7 @@ impl Header {
             });
         }
         let header_len = c.u32("header_len")?;
-        if header_len < HEADER_LEN || header_len > 1 << 16 {
+        if !(HEADER_LEN..=1 << 16).contains(&header_len) {
             return Err(DecodeError {
                 offset: 8,
                 kind: DecodeErrorKind::OutOfRange { what: "header_len", value: header_len as u64, max: 1 << 16 },
@@ -195,7 +195,8 @@ impl Header {
         }
         // each level adds one quad and one or two vertices
         let steps = quads_full - quads_base;
-        if vertices_full - vertices_base < steps || (vertices_full - vertices_base) / 2 > steps {
+        let added = vertices_full - vertices_base;
+        if added < steps || added as u64 > 2 * steps as u64 {
             return Err(err(32, "vertices_full", vertices_full, vertices_base.saturating_add(steps.saturating_mul(2))));
         }
         if chunk_count > steps || (steps > 0 && chunk_count == 0) {
@@ -204,7 +205,8 @@ impl Header {
         if step_full == 0 || step_full > 1 << 30 {
             return Err(err(40, "step_full", step_full, 1 << 30));
         }
-        if !(cell > 0.0) || tolerance_rel_mu < 0.0 {
+        // both are finite (checked when read)
+        if cell <= 0.0 || tolerance_rel_mu < 0.0 {
             return Err(DecodeError { offset: 72, kind: DecodeErrorKind::NotFinite { what: "cell (must be > 0)" } });
         }
         let h = Header {
@@ -359,7 +361,7 @@ pub fn parse_index(data: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> R
             .ok_or_else(|| bad("chunk quads_end", e.quads_end as u64, q as u64 + 1))?;
         let added =
             e.vertices_end.checked_sub(v).ok_or_else(|| bad("chunk vertices_end", e.vertices_end as u64, v as u64))?;
-        if added < levels || added / 2 > levels {
+        if added < levels || added as u64 > 2 * levels as u64 {
             return Err(bad("chunk vertices_end", e.vertices_end as u64, v as u64 + levels as u64));
         }
         // a transition takes one split and at most a move batch and rotations; a record
@@ -367,7 +369,8 @@ pub fn parse_index(data: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> R
         if e.records < levels || e.records > e.decompressed_len || e.compressed_len == 0 {
             return Err(bad("chunk records", e.records as u64, levels as u64));
         }
-        if !(e.error_end >= 0.0) || e.error_end > err_prev {
+        // finite (checked when read)
+        if e.error_end < 0.0 || e.error_end > err_prev {
             return Err(DecodeError {
                 offset: e_at + 28,
                 kind: DecodeErrorKind::OutOfRange {
@@ -427,7 +430,8 @@ pub fn parse_levels(data: &[u8], at: u64, h: &Header) -> Result<Vec<(u32, f32)>,
         let e = c.f32("level error")?;
         let (pq, pe) = out.last().copied().unwrap_or((0, f32::INFINITY));
         let ok_q = if i == 0 { q == h.quads_base } else { q > pq && q <= h.quads_full };
-        if !ok_q || !(e >= 0.0) || e > pe {
+        // finite (checked when read)
+        if !ok_q || e < 0.0 || e > pe {
             return Err(DecodeError {
                 offset: e_at,
                 kind: DecodeErrorKind::OutOfRange { what: "level entry", value: q as u64, max: h.quads_full as u64 },

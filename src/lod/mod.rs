@@ -73,6 +73,8 @@ pub struct Lod {
     /// Chunks whose bytes are present (all, except in a stream).
     available: usize,
     mesh: LevelMesh,
+    /// The base level, to rebuild the current level after a refused record.
+    base_mesh: LevelMesh,
     parsed: Parsed,
     parsed_chunk: Option<usize>,
     /// Per chunk, how many of its transitions have been applied (and checked) once.
@@ -138,6 +140,7 @@ impl Lod {
             });
         };
         mesh.touch_all();
+        let base_mesh = mesh.clone();
         let n = sc.index.len();
         Ok(Lod {
             available: if sc.complete { n } else { 0 },
@@ -148,6 +151,7 @@ impl Lod {
             levels: sc.levels,
             chunks_at: sc.chunks_at,
             mesh,
+            base_mesh,
             parsed: Parsed::default(),
             parsed_chunk: None,
             zbuf: Vec::new(),
@@ -392,6 +396,16 @@ impl Lod {
         Ok(())
     }
 
+    /// Rebuilds level `q` from the base; every transition below `q` has been checked.
+    fn rebuild(&mut self, q: u32) -> Result<(), DecodeError> {
+        self.mesh.clone_from(&self.base_mesh);
+        self.mesh.touch_all();
+        while self.mesh.face_count() < q {
+            self.step(true)?;
+        }
+        Ok(())
+    }
+
     /// One level up (`refine`) or down.
     fn step(&mut self, refine: bool) -> Result<(), DecodeError> {
         let q = self.mesh.face_count();
@@ -412,12 +426,12 @@ impl Lod {
             for i in a..b {
                 let r = self.parsed.records[i];
                 if let Err(f) = self.mesh.refine(&r, &self.parsed.moves, s, validate) {
-                    // undo the records of this transition already applied
-                    for j in (a..i).rev() {
-                        let r = self.parsed.records[j];
-                        let _ = self.mesh.coarsen(&r, &self.parsed.moves, s);
-                    }
-                    return Err(fault(i, f));
+                    // A refused record may have left a mesh its inverse cannot undo exactly
+                    // (the inverse assumes a valid mesh), so the level is rebuilt from the
+                    // base through the transitions already checked.
+                    let e = fault(i, f);
+                    self.rebuild(q)?;
+                    return Err(e);
                 }
             }
             if validate {

@@ -63,6 +63,20 @@ impl Scan {
             }
         };
         loop {
+            if self.pos > len {
+                // a stream saw the chunk section's header and waits for its payload
+                if whole {
+                    return Err(err(
+                        len,
+                        DecodeErrorKind::Truncated {
+                            what: "chunks",
+                            needed: self.chunks_end - self.chunks_at,
+                            left: len.saturating_sub(self.chunks_at),
+                        },
+                    ));
+                }
+                return Ok(());
+            }
             if self.seen == 4 && self.pos == len && whole {
                 self.complete = true;
                 return Ok(());
@@ -228,6 +242,13 @@ pub(crate) fn decompress(
         Ok(len) if len == src.len() => {}
         Ok(len) => return Err(bad(format!("frame is {len} of {} bytes", src.len()))),
         Err(code) => return Err(bad(zstd::zstd_safe::get_error_name(code).to_string())),
+    }
+    // a frame that declares its size must declare the expected one: refused before a
+    // buffer of the size the index claims is reserved (spec §3.7)
+    match zstd::zstd_safe::get_frame_content_size(src) {
+        Ok(Some(size)) if size != n as u64 => return Err(bad(format!("the frame declares {size} bytes"))),
+        Ok(_) => {}
+        Err(_) => return Err(bad("no valid frame header".into())),
     }
     out.clear();
     out.reserve_exact(n as usize);

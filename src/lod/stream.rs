@@ -62,15 +62,13 @@ impl LodStream {
         if self.scan.seen < 4 {
             self.scan.advance(&self.buf, false, &self.limits)?;
         }
-        if self.lod.is_none() {
-            if self.scan.base.is_some() {
-                let sc = std::mem::take(&mut self.scan);
-                let mut lod = Lod::from_scan(Source::Owned(Vec::new()), sc.clone())?;
-                self.scan = sc;
-                self.scan.base = None;
-                lod.available = 0;
-                self.lod = Some(lod);
-            }
+        if self.lod.is_none() && self.scan.base.is_some() {
+            let sc = std::mem::take(&mut self.scan);
+            let mut lod = Lod::from_scan(Source::Owned(Vec::new()), sc.clone())?;
+            self.scan = sc;
+            self.scan.base = None;
+            lod.available = 0;
+            self.lod = Some(lod);
         }
         let Some(lod) = self.lod.as_mut() else { return Ok(0) };
         if self.scan.seen == 4 {

@@ -1,0 +1,102 @@
+//! The test vectors of `format-spec/vectors/` (see its README):
+//! - each committed `.qlod` file decodes to the committed meshes, byte for byte, both by
+//!   refining from the base and by coarsening from the full level, and when streamed one
+//!   byte at a time;
+//! - baking the vector's mesh again gives the committed `.qlod` bytes exactly (this pins
+//!   the encoding: a change to the encoder must regenerate the vectors on purpose).
+
+#[path = "vectors_gen.rs"]
+pub mod vectors_gen;
+
+use quadlod::lod::{Lod, LodStream};
+use std::path::PathBuf;
+use vectors_gen::{expected_files, levels_of, obj, raw, vectors, DIR};
+
+fn dir() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(DIR)
+}
+
+const REGENERATE: &str = "cargo run --release --example gen_qlod_vectors";
+
+fn read(file: &str) -> Vec<u8> {
+    std::fs::read(dir().join(file)).unwrap_or_else(|e| panic!("{file}: {e} (regenerate with `{REGENERATE}`)"))
+}
+
+/// Asserts equal bytes, naming the first differing line.
+fn same(file: &str, found: &[u8], expected: &[u8]) {
+    if found == expected {
+        return;
+    }
+    let (f, e) = (String::from_utf8_lossy(found), String::from_utf8_lossy(expected));
+    let line = f.lines().zip(e.lines()).position(|(a, b)| a != b).unwrap_or(f.lines().count().min(e.lines().count()));
+    panic!(
+        "{file}: decoded output differs from the committed file at line {}:\n  decoded:   {:?}\n  committed: {:?}",
+        line + 1,
+        f.lines().nth(line),
+        e.lines().nth(line)
+    );
+}
+
+#[test]
+fn vectors_decode_to_the_committed_meshes() {
+    for v in vectors() {
+        let bytes = read(&format!("{}.qlod", v.name));
+        // refining from the base
+        let expected = expected_files(v.name, &bytes);
+        for (file, contents) in &expected {
+            same(file, contents, &read(file));
+        }
+        // coarsening from the full level gives the same meshes
+        let mut lod = Lod::from_bytes(bytes.clone()).unwrap();
+        lod.set_quad_count(lod.full_quads()).unwrap();
+        for &n in levels_of(&lod).iter().rev() {
+            lod.set_quad_count(n).unwrap();
+            same(
+                &format!("{}.q{n}.obj (coarsened)", v.name),
+                obj(&lod, v.name).as_bytes(),
+                &read(&format!("{}.q{n}.obj", v.name)),
+            );
+            same(
+                &format!("{}.q{n}.raw.txt (coarsened)", v.name),
+                raw(&lod).as_bytes(),
+                &read(&format!("{}.q{n}.raw.txt", v.name)),
+            );
+        }
+        // streamed one byte at a time
+        let mut s = LodStream::new();
+        for b in &bytes {
+            s.push(std::slice::from_ref(b)).unwrap();
+        }
+        let lod = s.finish().unwrap();
+        let full = lod.full_quads();
+        same(
+            &format!("{}.q{full}.raw.txt (streamed)", v.name),
+            raw(&lod).as_bytes(),
+            &read(&format!("{}.q{full}.raw.txt", v.name)),
+        );
+    }
+}
+
+#[test]
+fn vectors_are_regenerated_byte_for_byte() {
+    for v in vectors() {
+        let file = format!("{}.qlod", v.name);
+        let baked = vectors_gen::bake_vector(&v);
+        let committed = read(&file);
+        if baked.bytes != committed {
+            let at = baked
+                .bytes
+                .iter()
+                .zip(&committed)
+                .position(|(a, b)| a != b)
+                .unwrap_or(baked.bytes.len().min(committed.len()));
+            panic!(
+                "{file}: baking {} gives {} bytes that differ from the committed {} bytes first at offset {at}; \
+                 if the encoder changed on purpose, regenerate with `{REGENERATE}` and review the diff",
+                v.what,
+                baked.bytes.len(),
+                committed.len()
+            );
+        }
+    }
+}
