@@ -1,6 +1,8 @@
 #![no_main]
 //! Fuzzes `LodStream::push` with the file cut into fuzzer-chosen pieces. The first byte
-//! selects the piece sizes (a seed; 0: one byte at a time), the rest is the file.
+//! selects the piece sizes (a seed; 0: one byte at a time), the rest is the file; its bit 7
+//! set, the file's checksums are recomputed first, so that mutations reach the decoding
+//! behind them.
 //!
 //! Properties: no panic, hang or unbounded allocation; the stream's view is a valid level
 //! after every successful push; a stream that finishes is at the full level and equals
@@ -14,6 +16,9 @@ use quadlod::lod::{Lod, LodStream};
 
 libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let Some((&sel, file)) = data.split_first() else { return };
+    let fixed = if sel & 0x80 != 0 { qlod_common::fix_crcs(file) } else { None };
+    let file = fixed.as_deref().unwrap_or(file);
+    let sel = sel & 0x7f;
     let mut s = LodStream::new();
     let mut x = sel as u64 * 0x9e37_79b9_7f4a_7c15 | 1;
     let mut at = 0;

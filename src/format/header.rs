@@ -29,7 +29,7 @@ pub const SECTION_CHUNKS: u32 = 4;
 /// Section flag: a reader that does not know the kind skips the section.
 pub const SECTION_OPTIONAL: u32 = 1;
 
-/// Bounds a reader enforces before it allocates or works (spec §12).
+/// Bounds a reader enforces before it allocates or works (spec §12.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DecodeLimits {
     /// Most vertices at the full level. Default 2^25.

@@ -5,7 +5,7 @@
 //!
 //! Every file is untrusted input: counts, offsets and ids are checked before use, and the
 //! first time a chunk is applied every record is checked to leave a valid quad mesh
-//! (spec §12). Afterwards the same records replay without those checks, because undoing and
+//! (spec §12.3). Afterwards the same records replay without those checks, because undoing and
 //! redoing validated records reproduces validated meshes exactly.
 
 mod mmap;

@@ -370,7 +370,7 @@ fn kind(r: Result<(), DecodeError>) -> DecodeErrorKind {
 
 #[test]
 fn rebuilding_a_vector_from_the_spec_gives_its_bytes() {
-    for name in ["grid4", "sphere3", "hole8", "grid17"] {
+    for name in ["grid4", "sphere3", "hole12", "grid17"] {
         let b = vector(name);
         let f = File::parse(&b);
         assert!(f.build() == b, "{name}: rebuilt bytes differ");
@@ -388,7 +388,7 @@ fn rebuilding_a_vector_from_the_spec_gives_its_bytes() {
 
 #[test]
 fn every_truncation_is_refused() {
-    for name in ["grid4", "hole8"] {
+    for name in ["grid4", "hole12"] {
         let b = vector(name);
         for n in 0..b.len() {
             let k = kind(Lod::from_bytes(&b[..n]).map(|_| ()));
@@ -739,7 +739,7 @@ fn with_id(raw: &[u8], r: &Rec, id: u32) -> Vec<u8> {
 #[test]
 fn records_with_out_of_range_ids_are_refused() {
     use DecodeErrorKind as K;
-    for name in ["grid4", "hole8", "grid17"] {
+    for name in ["grid4", "hole12", "grid17"] {
         let file = File::parse(&vector(name));
         let mut kinds_seen = [false; 3];
         for (c, raw) in file.chunks.iter().enumerate() {
@@ -782,7 +782,7 @@ fn records_with_out_of_range_ids_are_refused() {
             }
         }
         assert!(kinds_seen[0], "{name}: no split found");
-        if name == "hole8" {
+        if name == "hole12" {
             assert!(kinds_seen[2], "{name}: no edge rotation found");
         }
     }
@@ -792,7 +792,7 @@ fn records_with_out_of_range_ids_are_refused() {
 fn records_that_would_break_the_mesh_are_refused() {
     use DecodeErrorKind as K;
     let mut faults = std::collections::BTreeSet::new();
-    for name in ["grid4", "sphere3", "hole8"] {
+    for name in ["grid4", "sphere3", "hole12"] {
         let file = File::parse(&vector(name));
         for (c, raw) in file.chunks.iter().enumerate().take(3) {
             let recs = records(raw, chunk_start(&file, c));
@@ -906,7 +906,7 @@ fn a_refused_record_leaves_the_level_before_it_exactly() {
 #[test]
 fn damaged_base_meshes_are_refused() {
     use DecodeErrorKind as K;
-    let file = File::parse(&vector("hole8"));
+    let file = File::parse(&vector("hole12"));
     let mut seen = std::collections::BTreeSet::new();
     for i in 0..file.base.len() {
         for x in [0u8, 1, 2, 0x7f, 0x80, 0xff] {
@@ -1012,7 +1012,7 @@ proptest! {
         muts in prop::collection::vec(mutation(), 1..4),
         seed in any::<u64>(),
     ) {
-        let name = ["grid4", "sphere3", "hole8", "grid17"][vec];
+        let name = ["grid4", "sphere3", "hole12", "grid17"][vec];
         let b = vector(name);
         let m = match target {
             // raw bytes, checksums stale (caught by the checksums) or recomputed
@@ -1046,5 +1046,59 @@ proptest! {
             }
         };
         let _ = both(&m, seed);
+    }
+}
+
+/// The vectors use every record feature of §8.1 (so a decoder that passes them has met
+/// each), and some ids of two bytes.
+#[test]
+fn the_vectors_cover_every_record_feature() {
+    let mut seen = std::collections::BTreeSet::new();
+    for name in ["grid4", "sphere3", "hole12", "grid17"] {
+        let f = File::parse(&vector(name));
+        for (c, raw) in f.chunks.iter().enumerate() {
+            for r in records(raw, chunk_start(&f, c)) {
+                let op = r.op;
+                match op & 3 {
+                    0 => {
+                        seen.insert("move batch".to_string());
+                    }
+                    1 => {
+                        let form = (op >> 4) & 3;
+                        seen.insert(format!("split form {form}"));
+                        seen.insert(format!("split mode {}", (op >> 2) & 3));
+                        seen.insert(format!("split rot {}", raw[r.at + 1] & 3));
+                        if op & 0x40 != 0 {
+                            seen.insert("split then_rotate".into());
+                        }
+                        if (form == 1 || form == 2) && op & 0x80 == 0 {
+                            seen.insert("dangling split".into());
+                        }
+                        if op & 0x80 != 0 {
+                            seen.insert("split side_exists".into());
+                        }
+                    }
+                    2 => {
+                        seen.insert("vertex rotation".into());
+                    }
+                    _ => {
+                        seen.insert(format!("edge rotation spin {}", (op >> 4) & 1));
+                    }
+                }
+                if r.id_width == 2 {
+                    seen.insert("2-byte id".into());
+                }
+            }
+        }
+    }
+    let mut want: Vec<String> =
+        ["move batch", "split then_rotate", "dangling split", "split side_exists", "vertex rotation", "2-byte id"]
+            .map(String::from)
+            .to_vec();
+    want.extend((0..4).map(|f| format!("split form {f}")));
+    want.extend((0..3).map(|m| format!("split mode {m}")));
+    want.extend((0..2).map(|s| format!("edge rotation spin {s}")));
+    for w in want {
+        assert!(seen.contains(&w), "no vector has a {w} (seen: {seen:?})");
     }
 }

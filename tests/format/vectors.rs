@@ -100,3 +100,19 @@ fn vectors_are_regenerated_byte_for_byte() {
         }
     }
 }
+
+/// The independent decoder of `format-spec/reference/` (Python, written from the spec
+/// alone) decodes every vector to the committed meshes, both ways. Skipped with a message
+/// when `python3` or the `zstd` tool is missing.
+#[test]
+fn the_reference_decoder_written_from_the_spec_agrees() {
+    let have = |cmd: &str| std::process::Command::new(cmd).arg("--version").output().is_ok_and(|o| o.status.success());
+    if !have("python3") || !have("zstd") {
+        eprintln!("skipped: python3 or zstd not found");
+        return;
+    }
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("format-spec/reference/qlod_decode.py");
+    let out = std::process::Command::new("python3").arg(&script).output().unwrap();
+    assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().filter(|l| l.ends_with(": ok")).count(), vectors().len());
+}

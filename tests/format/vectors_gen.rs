@@ -47,9 +47,9 @@ pub fn vectors() -> Vec<Vector> {
             opts: opts(16, 16),
         },
         Vector {
-            name: "hole8",
-            what: "8 x 8 grid with a 4 x 4 hole (two border loops; edge rotations), 12-bit grid, chunks of 8 records",
-            mesh: common::grid_with_hole(8, 4),
+            name: "hole12",
+            what: "12 x 12 grid with a 4 x 4 hole (two border loops; vertex and edge rotations, border-side splits), 12-bit grid, chunks of 8 records",
+            mesh: common::grid_with_hole(12, 4),
             opts: opts(8, 12),
         },
         Vector {
@@ -167,7 +167,46 @@ pub fn info(bytes: &[u8], lod: &Lod, name: &str) -> String {
     for (q, e) in lod.levels() {
         let _ = writeln!(s, "  {q} {e} ({:#010x})", e.to_bits());
     }
+    // the decompressed payloads of the small vectors, for decoders tested without zstd
+    if bytes.len() > 2048 {
+        return s;
+    }
+    let secs = sections_of(bytes);
+    let payload = |k: u32| secs.iter().find(|x| x.0 == k).map(|&(_, a, l)| &bytes[a..a + l]).unwrap();
+    let base = payload(3);
+    let raw = zstd::bulk::decompress(&base[4..], u32_at(base, 0) as usize).unwrap();
+    let _ = writeln!(s, "base mesh, decompressed ({} bytes):", raw.len());
+    hex(&mut s, &raw);
+    let chunks = payload(4);
+    for (i, e) in lod.chunks().iter().enumerate() {
+        let z = &chunks[e.offset as usize..e.offset as usize + e.compressed_len as usize];
+        let raw = zstd::bulk::decompress(z, e.decompressed_len as usize).unwrap();
+        let _ = writeln!(s, "chunk {i}, decompressed ({} bytes, {} records):", raw.len(), e.records);
+        hex(&mut s, &raw);
+    }
     s
+}
+
+/// `(kind, payload offset, length)` of each section.
+fn sections_of(bytes: &[u8]) -> Vec<(u32, usize, usize)> {
+    let mut out = Vec::new();
+    let mut at = u32_at(bytes, 8) as usize;
+    while at + 24 <= bytes.len() {
+        let len = u64::from_le_bytes(bytes[at + 8..at + 16].try_into().unwrap()) as usize;
+        out.push((u32_at(bytes, at), at + 24, len));
+        at += 24 + len;
+    }
+    out
+}
+
+fn hex(s: &mut String, b: &[u8]) {
+    for line in b.chunks(32) {
+        let _ = write!(s, " ");
+        for x in line {
+            let _ = write!(s, " {x:02x}");
+        }
+        let _ = writeln!(s);
+    }
 }
 
 /// Every expected file of one vector, decoded from `bytes`: `(file name, contents)`. Each
