@@ -209,6 +209,18 @@ impl Header {
         if cell <= 0.0 || tolerance_rel_mu < 0.0 {
             return Err(DecodeError { offset: 72, kind: DecodeErrorKind::NotFinite { what: "cell (must be > 0)" } });
         }
+        // every grid point must have a finite position in f64 and in f32 (spec §6); the
+        // dequantization is monotonic in the grid coordinate, so the two ends suffice
+        let top = ((1u64 << bits) - 1) as f64;
+        for (a, &o) in origin.iter().enumerate() {
+            let hi = o + top * cell;
+            if !(hi.is_finite() && (o as f32).is_finite() && (hi as f32).is_finite()) {
+                return Err(DecodeError {
+                    offset: 48 + 8 * a as u64,
+                    kind: DecodeErrorKind::NotFinite { what: "grid extent (origin + (2^bits - 1) * cell, as f32)" },
+                });
+            }
+        }
         let h = Header {
             version_minor: minor,
             quant: Quant { origin, cell, bits },

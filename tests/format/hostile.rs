@@ -515,6 +515,21 @@ fn header_magic_versions_flags_and_extensions() {
     m[72..80].copy_from_slice(&0f64.to_le_bytes());
     fix_header_crc(&mut m);
     assert!(matches!(kind(run(&m, 1)), K::NotFinite { .. }));
+    // a grid whose far end (origin + (2^bits - 1) * cell) is not finite in f64 or in f32
+    // (found by the fuzzer: positions came out infinite)
+    for (origin, cell) in [(0.0f64, 1e308f64), (0.0, 1.4e36), (3.403e38, 1.0), (-1e300, 1.0), (-3.5e38, 1.0)] {
+        let mut m = b.clone();
+        m[48..56].copy_from_slice(&origin.to_le_bytes());
+        m[72..80].copy_from_slice(&cell.to_le_bytes());
+        fix_header_crc(&mut m);
+        let k = kind(run(&m, 1));
+        assert!(matches!(k, K::NotFinite { what, .. } if what.starts_with("grid extent")), "{origin} {cell}: {k:?}");
+    }
+    let mut m = b.clone();
+    m[72..80].copy_from_slice(&1e30f64.to_le_bytes());
+    fix_header_crc(&mut m);
+    let lod = Lod::from_bytes(m).unwrap();
+    assert!(lod.positions_f32().iter().flatten().all(|x| x.is_finite()));
     // a wrong header checksum
     let mut m = b.clone();
     m[30] ^= 4;
