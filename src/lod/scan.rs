@@ -217,6 +217,15 @@ fn decode_base(payload: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> Re
             DecodeErrorKind::OutOfRange { what: "base decompressed length", value: n as u64, max: cap },
         ));
     }
+    // and at least 1 byte, so the mesh reserved for the counts is bounded by the bytes
+    // that really describe it (spec §7.2)
+    let least = 4 * h.quads_base as u64 + 3 * h.vertices_base as u64;
+    if (n as u64) < least {
+        return Err(err(
+            at,
+            DecodeErrorKind::Mismatch { what: "base decompressed length (minimum)", found: n as u64, expected: least },
+        ));
+    }
     let mut raw = Vec::new();
     let mut d = zstd::bulk::Decompressor::new().map_err(|e| {
         err(at, DecodeErrorKind::Decompress { what: "base mesh".into(), expected: n as u64, detail: e.to_string() })

@@ -591,6 +591,20 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
             "{n}: {k:?}"
         );
     }
+    let mut m = b.clone();
+    put32(&mut m, base_at, 20);
+    fix_crcs(&mut m);
+    assert!(matches!(kind(run(&m, 1)), K::Mismatch { what: "base decompressed length (minimum)", .. }));
+    // a tiny file claiming a base of 2^24 quads is refused before the mesh is reserved
+    let mut f = File::parse(&b);
+    for (at, v) in [(20, 1u32 << 24), (24, 1 << 24), (28, 1 << 24), (32, 1 << 24), (36, 0)] {
+        put32(&mut f.header, at, v);
+    }
+    f.entries.clear();
+    f.chunks.clear();
+    f.levels = [1u32.to_le_bytes(), (1u32 << 24).to_le_bytes(), 0u32.to_le_bytes()].concat();
+    let k = kind(both(&f.build(), 1));
+    assert!(matches!(k, K::Mismatch { what: "base decompressed length (minimum)", .. }), "{k:?}");
     // a chunk that declares far more bytes than its frame holds is refused from the frame
     // header, before a buffer of the declared size is reserved
     let (_, index_at, _) = secs[0];
