@@ -29,7 +29,7 @@ pub const SECTION_CHUNKS: u32 = 4;
 /// Section flag: a reader that does not know the kind skips the section.
 pub const SECTION_OPTIONAL: u32 = 1;
 
-/// Bounds a reader enforces before it allocates or works (spec §12).
+/// Bounds a reader enforces before it allocates or works (spec §12.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DecodeLimits {
     /// Most vertices at the full level. Default 2^25.
@@ -195,7 +195,8 @@ impl Header {
         }
         // each level adds one quad and one or two vertices
         let steps = quads_full - quads_base;
-        if vertices_full - vertices_base < steps || (vertices_full - vertices_base) / 2 > steps {
+        let added = vertices_full - vertices_base;
+        if added < steps || added as u64 > 2 * steps as u64 {
             return Err(err(32, "vertices_full", vertices_full, vertices_base.saturating_add(steps.saturating_mul(2))));
         }
         if chunk_count > steps || (steps > 0 && chunk_count == 0) {
@@ -206,6 +207,18 @@ impl Header {
         }
         if cell.is_nan() || cell <= 0.0 || tolerance_rel_mu < 0.0 {
             return Err(DecodeError { offset: 72, kind: DecodeErrorKind::NotFinite { what: "cell (must be > 0)" } });
+        }
+        // every grid point must have a finite position in f64 and in f32 (spec §6); the
+        // dequantization is monotonic in the grid coordinate, so the two ends suffice
+        let top = ((1u64 << bits) - 1) as f64;
+        for (a, &o) in origin.iter().enumerate() {
+            let hi = o + top * cell;
+            if !(hi.is_finite() && (o as f32).is_finite() && (hi as f32).is_finite()) {
+                return Err(DecodeError {
+                    offset: 48 + 8 * a as u64,
+                    kind: DecodeErrorKind::NotFinite { what: "grid extent (origin + (2^bits - 1) * cell, as f32)" },
+                });
+            }
         }
         let h = Header {
             version_minor: minor,
@@ -359,7 +372,7 @@ pub fn parse_index(data: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> R
             .ok_or_else(|| bad("chunk quads_end", e.quads_end as u64, q as u64 + 1))?;
         let added =
             e.vertices_end.checked_sub(v).ok_or_else(|| bad("chunk vertices_end", e.vertices_end as u64, v as u64))?;
-        if added < levels || added / 2 > levels {
+        if added < levels || added as u64 > 2 * levels as u64 {
             return Err(bad("chunk vertices_end", e.vertices_end as u64, v as u64 + levels as u64));
         }
         // a transition takes one split and at most a move batch and rotations; a record

@@ -63,6 +63,20 @@ impl Scan {
             }
         };
         loop {
+            if self.pos > len {
+                // a stream saw the chunk section's header and waits for its payload
+                if whole {
+                    return Err(err(
+                        len,
+                        DecodeErrorKind::Truncated {
+                            what: "chunks",
+                            needed: self.chunks_end - self.chunks_at,
+                            left: len.saturating_sub(self.chunks_at),
+                        },
+                    ));
+                }
+                return Ok(());
+            }
             if self.seen == 4 && self.pos == len && whole {
                 self.complete = true;
                 return Ok(());
@@ -203,6 +217,15 @@ fn decode_base(payload: &[u8], at: u64, h: &Header, limits: &DecodeLimits) -> Re
             DecodeErrorKind::OutOfRange { what: "base decompressed length", value: n as u64, max: cap },
         ));
     }
+    // and at least 1 byte, so the mesh reserved for the counts is bounded by the bytes
+    // that really describe it (spec §7.2)
+    let least = 4 * h.quads_base as u64 + 3 * h.vertices_base as u64;
+    if (n as u64) < least {
+        return Err(err(
+            at,
+            DecodeErrorKind::Mismatch { what: "base decompressed length (minimum)", found: n as u64, expected: least },
+        ));
+    }
     let mut raw = Vec::new();
     let mut d = zstd::bulk::Decompressor::new().map_err(|e| {
         err(at, DecodeErrorKind::Decompress { what: "base mesh".into(), expected: n as u64, detail: e.to_string() })
@@ -228,6 +251,13 @@ pub(crate) fn decompress(
         Ok(len) if len == src.len() => {}
         Ok(len) => return Err(bad(format!("frame is {len} of {} bytes", src.len()))),
         Err(code) => return Err(bad(zstd::zstd_safe::get_error_name(code).to_string())),
+    }
+    // a frame that declares its size must declare the expected one: refused before a
+    // buffer of the size the index claims is reserved (spec §3.7)
+    match zstd::zstd_safe::get_frame_content_size(src) {
+        Ok(Some(size)) if size != n as u64 => return Err(bad(format!("the frame declares {size} bytes"))),
+        Ok(_) => {}
+        Err(_) => return Err(bad("no valid frame header".into())),
     }
     out.clear();
     out.reserve_exact(n as usize);
