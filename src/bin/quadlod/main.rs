@@ -36,8 +36,11 @@ struct Cli {
 enum Command {
     /// Draw meshes to a PNG picture (several meshes: a labelled sheet, by default with one shared camera).
     Render(render::RenderArgs),
-    /// Table 1 metrics of a mesh (quads, valence, regularity, homeometry, topology), and with
-    /// --reference its Hausdorff distance to the original.
+    /// Table 1 metrics of a mesh, its distance to a reference, feature and density fidelity.
+    ///
+    /// Quads, valence, regularity, homeometry and topology; with --reference also the
+    /// Hausdorff distance to the original, and (--crease-angle, --features, --sizing) how
+    /// well its edges follow the original's feature lines and a prescribed density.
     ///
     /// Works on any polygon mesh as read (triangles, quads, mixed, even non-manifold);
     /// nothing is repaired first. The table starts with the columns of the paper's Table 1:
@@ -81,9 +84,11 @@ enum Command {
     ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
     #[command(verbatim_doc_comment)]
     Simplify(simplify::Args),
-    /// The main job on the embedded default mesh (Keenan Crane's Spot, public domain):
-    /// simplify it to several levels, print their Table 1 metrics and write them, with a
-    /// picture, to --out. This is also what `quadlod` without a subcommand does.
+    /// The main job on the embedded default mesh (Keenan Crane's Spot, public domain).
+    ///
+    /// Bakes Spot into a progressive .qlod file in --out, prints the file's info, reads levels
+    /// of several quad counts back out of the file, prints their Table 1 metrics and writes
+    /// them, with a picture, to --out. This is also what `quadlod` without a subcommand does.
     Demo(demo::Args),
     /// Convert a triangle mesh into a pure quad mesh with exactly half as many faces
     /// (paper Sec. 6, "no complexity increase").
