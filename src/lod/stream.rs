@@ -58,9 +58,18 @@ impl LodStream {
     /// # Errors
     /// The first problem in the bytes; the stream is then unusable.
     pub fn push(&mut self, bytes: &[u8]) -> Result<usize, DecodeError> {
-        self.buf.extend_from_slice(bytes);
+        // The bytes live in one buffer that only grows: the stream's until the base has
+        // arrived, then the reader's own (so a completed chunk costs no copy of the file).
+        match self.lod.as_mut().map(|l| &mut l.data) {
+            Some(Source::Owned(v)) => v.extend_from_slice(bytes),
+            _ => self.buf.extend_from_slice(bytes),
+        }
         if self.scan.seen < 4 {
-            self.scan.advance(&self.buf, false, &self.limits)?;
+            let buf: &[u8] = match &self.lod {
+                Some(l) => &l.data,
+                None => &self.buf,
+            };
+            self.scan.advance(buf, false, &self.limits)?;
         }
         if self.lod.is_none() && self.scan.base.is_some() {
             let sc = std::mem::take(&mut self.scan);
@@ -68,12 +77,13 @@ impl LodStream {
             self.scan = sc;
             self.scan.base = None;
             lod.available = 0;
+            lod.data = Source::Owned(std::mem::take(&mut self.buf));
             self.lod = Some(lod);
         }
         let Some(lod) = self.lod.as_mut() else { return Ok(0) };
         if self.scan.seen == 4 {
             // chunks complete so far
-            let have = self.buf.len() as u64;
+            let have = lod.data.len() as u64;
             let mut a = lod.available;
             while a < lod.index.len()
                 && self.scan.chunks_at + lod.index[a].offset + lod.index[a].compressed_len as u64 <= have
@@ -81,8 +91,6 @@ impl LodStream {
                 a += 1;
             }
             if a > lod.available {
-                // the Lod reads chunks from its own copy of the bytes received
-                lod.data = Source::Owned(self.buf.clone());
                 lod.chunks_at = self.scan.chunks_at;
                 lod.available = a;
                 if !self.hold {
@@ -111,11 +119,15 @@ impl LodStream {
     /// A truncated file, trailing bytes, or any problem [`Lod::from_bytes`] reports.
     pub fn finish(mut self) -> Result<Lod, DecodeError> {
         let mut sc = std::mem::take(&mut self.scan);
-        sc.advance(&self.buf, true, &self.limits)?;
+        let buf: &[u8] = match &self.lod {
+            Some(l) => &l.data,
+            None => &self.buf,
+        };
+        let len = buf.len() as u64;
+        sc.advance(buf, true, &self.limits)?;
         match self.lod {
             Some(mut lod) if sc.complete => {
                 let n = lod.quad_count();
-                lod.data = Source::Owned(std::mem::take(&mut self.buf));
                 lod.chunks_at = sc.chunks_at;
                 lod.available = lod.index.len();
                 if !self.hold {
@@ -125,10 +137,7 @@ impl LodStream {
                 }
                 Ok(lod)
             }
-            _ => Err(DecodeError {
-                offset: self.buf.len() as u64,
-                kind: DecodeErrorKind::Truncated { what: "file", needed: 1, left: 0 },
-            }),
+            _ => Err(DecodeError { offset: len, kind: DecodeErrorKind::Truncated { what: "file", needed: 1, left: 0 } }),
         }
     }
 }
