@@ -16,7 +16,7 @@ pub use stream::LodStream;
 
 use crate::format::header::{ChunkEntry, DecodeLimits, Header};
 use crate::format::mesh::LevelMesh;
-use crate::format::records::{parse, Parsed, Record};
+use crate::format::records::{parse, Parsed};
 use crate::format::{coarse_step, DecodeError, DecodeErrorKind, Quant};
 use crate::QuadMesh;
 use std::ops::Range;
@@ -75,8 +75,12 @@ pub struct Lod {
     mesh: LevelMesh,
     /// The base level, to rebuild the current level after a refused record.
     base_mesh: LevelMesh,
-    parsed: Parsed,
-    parsed_chunk: Option<usize>,
+    /// Every chunk's records, parsed the first time the chunk is entered and kept (the
+    /// records are linear in the full mesh), so later passes replay them without
+    /// decompressing or parsing again.
+    parsed: Vec<Parsed>,
+    /// Per chunk, whether `parsed` holds it.
+    loaded: Vec<bool>,
     /// Per chunk, how many of its transitions have been applied (and checked) once.
     validated: Vec<u32>,
     zbuf: Vec<u8>,
@@ -152,8 +156,8 @@ impl Lod {
             chunks_at: sc.chunks_at,
             mesh,
             base_mesh,
-            parsed: Parsed::default(),
-            parsed_chunk: None,
+            parsed: (0..n).map(|_| Parsed::default()).collect(),
+            loaded: vec![false; n],
             zbuf: Vec::new(),
             zstd: None,
         })
@@ -349,11 +353,17 @@ impl Lod {
         }
     }
 
-    /// Makes `parsed` hold chunk `c`.
+    /// Makes `parsed[c]` hold chunk `c` (decompressed and parsed once, then kept).
+    #[inline]
     fn load(&mut self, c: usize) -> Result<(), DecodeError> {
-        if self.parsed_chunk == Some(c) {
+        if self.loaded[c] {
             return Ok(());
         }
+        self.load_cold(c)
+    }
+
+    #[cold]
+    fn load_cold(&mut self, c: usize) -> Result<(), DecodeError> {
         let e = self.index[c];
         let at = self.chunks_at + e.offset;
         let src = &self.data[at as usize..(at + e.compressed_len as u64) as usize];
@@ -378,21 +388,24 @@ impl Lod {
             self.zstd = Some(Zstd(d));
         }
         let Some(Zstd(d)) = self.zstd.as_mut() else { unreachable!("set above") };
-        self.parsed_chunk = None;
         scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
         let start = (self.chunk_vertices_start(c), self.chunk_start(c));
-        parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), &mut self.parsed)?;
-        if self.parsed.records.len() != e.records as usize {
+        let parsed = &mut self.parsed[c];
+        parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), parsed)?;
+        if parsed.records.len() != e.records as usize {
             return Err(DecodeError {
                 offset: at,
                 kind: DecodeErrorKind::Mismatch {
                     what: "chunk records",
-                    found: self.parsed.records.len() as u64,
+                    found: parsed.records.len() as u64,
                     expected: e.records as u64,
                 },
             });
         }
-        self.parsed_chunk = Some(c);
+        parsed.records.shrink_to_fit();
+        parsed.moves.shrink_to_fit();
+        parsed.transitions.shrink_to_fit();
+        self.loaded[c] = true;
         Ok(())
     }
 
@@ -414,7 +427,7 @@ impl Lod {
         let c = self.index.partition_point(|e| e.quads_end <= key);
         self.load(c)?;
         let t = (key - self.chunk_start(c)) as usize;
-        let (a, b) = (self.parsed.transitions[t] as usize, self.parsed.transitions[t + 1] as usize);
+        let (a, b) = (self.parsed[c].transitions[t] as usize, self.parsed[c].transitions[t + 1] as usize);
         let s = coarse_step(self.header.step_full, self.header.quads_full, key);
         let at = self.chunks_at + self.index[c].offset;
         let fault = |i: usize, fault| DecodeError {
@@ -424,8 +437,8 @@ impl Lod {
         if refine {
             let validate = t as u32 >= self.validated[c];
             for i in a..b {
-                let r = self.parsed.records[i];
-                if let Err(f) = self.mesh.refine(&r, &self.parsed.moves, s, validate) {
+                let p = &self.parsed[c];
+                if let Err(f) = self.mesh.refine(&p.records[i], &p.moves, s, validate) {
                     // A refused record may have left a mesh its inverse cannot undo exactly
                     // (the inverse assumes a valid mesh), so the level is rebuilt from the
                     // base through the transitions already checked.
@@ -439,8 +452,8 @@ impl Lod {
             }
         } else {
             for i in (a..b).rev() {
-                let r: Record = self.parsed.records[i];
-                self.mesh.coarsen(&r, &self.parsed.moves, s).map_err(|f| fault(i, f))?;
+                let p = &self.parsed[c];
+                self.mesh.coarsen(&p.records[i], &p.moves, s).map_err(|f| fault(i, f))?;
             }
         }
         Ok(())
