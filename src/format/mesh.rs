@@ -22,6 +22,56 @@ const fn step(c: u32, i: u32) -> u32 {
     (c & !3) | ((c + i) & 3)
 }
 
+/// The corners of one vertex in list order with each one's outgoing and incoming neighbour,
+/// gathered once so that the walks around the vertex compare in a few cache lines instead
+/// of re-walking the vertex's corner list. Every lookup takes the first match in list order,
+/// as a walk of the list does (the answers of [`LevelMesh::pred`] and the other list walks).
+struct Fan<'a> {
+    /// Corners, list order.
+    c: &'a [u32],
+    /// `out` of each.
+    o: &'a [u32],
+    /// `inn` of each.
+    i: &'a [u32],
+}
+
+impl Fan<'_> {
+    /// Index of the next face around the vertex after corner `j` (spec: `next_around`): the
+    /// corner whose outgoing edge ends where `j`'s incoming edge starts.
+    #[inline]
+    fn succ(&self, j: usize) -> Option<usize> {
+        let p = self.i[j];
+        self.o.iter().position(|&x| x == p)
+    }
+
+    /// Index of [`LevelMesh::pred`] of corner `j`.
+    #[inline]
+    fn pred(&self, j: usize) -> Option<usize> {
+        let p = self.o[j];
+        self.i.iter().position(|&x| x == p)
+    }
+
+    /// [`LevelMesh::out_border_corner`], as an index.
+    fn out_border(&self) -> Option<usize> {
+        (0..self.c.len()).find(|&j| self.pred(j).is_none())
+    }
+
+    /// Index of the corner on the vertex's incoming border edge (no `succ`).
+    fn in_border(&self) -> Option<usize> {
+        (0..self.c.len()).find(|&j| self.succ(j).is_none())
+    }
+
+    /// [`LevelMesh::corner_with_out`].
+    fn with_out(&self, w: u32) -> u32 {
+        self.o.iter().position(|&x| x == w).map_or(NONE, |j| self.c[j])
+    }
+
+    /// The corner whose incoming edge starts at `w`, or `NONE`.
+    fn with_inn(&self, w: u32) -> u32 {
+        self.i.iter().position(|&x| x == w).map_or(NONE, |j| self.c[j])
+    }
+}
+
 /// The mesh of one level.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(crate) struct LevelMesh {
@@ -49,6 +99,8 @@ pub(crate) struct LevelMesh {
     check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
     touched: Vec<u32>,
+    /// A split's corners of `k` in list order (see [`Fan`]).
+    fan: Vec<u32>,
 }
 
 /// Adds `n` coarse steps `s` to `p`.
@@ -225,20 +277,14 @@ impl LevelMesh {
         }
     }
 
-    /// The corner of the same vertex whose outgoing edge ends where `c`'s incoming edge
-    /// starts: the next face around the vertex (spec: `next_around`).
-    #[inline]
-    fn succ(&self, c: u32) -> u32 {
-        let v = self.corners[c as usize];
-        let p = self.inn(c);
-        let mut x = self.head[v as usize];
-        while x != NONE {
-            if self.out(x) == p {
-                return x;
-            }
-            x = self.link[x as usize];
-        }
-        NONE
+    /// Corners of `v` into `cs` as [`Self::corners_of`] does, and their outgoing and incoming
+    /// neighbours into `o` and `i`.
+    fn gather(&self, v: u32, cs: &mut Vec<u32>, o: &mut Vec<u32>, i: &mut Vec<u32>) {
+        self.corners_of(v, cs);
+        o.clear();
+        i.clear();
+        o.extend(cs.iter().map(|&c| self.out(c)));
+        i.extend(cs.iter().map(|&c| self.inn(c)));
     }
 
     /// The corner whose incoming edge starts where `c`'s outgoing edge ends (`prev_around`).
@@ -275,28 +321,10 @@ impl LevelMesh {
         c
     }
 
-    /// The corner of `v` whose incoming edge starts at `w`, or `NONE`.
-    pub fn corner_with_inn(&self, v: u32, w: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.inn(c) != w {
-            c = self.link[c as usize];
-        }
-        c
-    }
-
     /// The corner of `v` on its outgoing border edge, or `NONE`.
     pub fn out_border_corner(&self, v: u32) -> u32 {
         let mut c = self.head[v as usize];
         while c != NONE && self.pred(c) != NONE {
-            c = self.link[c as usize];
-        }
-        c
-    }
-
-    /// The corner of `v` on its incoming border edge, or `NONE`.
-    pub fn in_border_corner(&self, v: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.succ(c) != NONE {
             c = self.link[c as usize];
         }
         c
@@ -372,21 +400,26 @@ impl LevelMesh {
         let k = s.k;
         self.check_vertex_id(k)?;
         let mut cs = std::mem::take(&mut self.scratch);
-        self.corners_of(k, &mut cs);
-        let val = cs.len() as u32;
-        let r = self.split_fan_in(s, &mut cs, val);
+        let mut lst = std::mem::take(&mut self.fan);
+        let (mut o, mut i) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
+        self.gather(k, &mut lst, &mut o, &mut i);
+        let val = lst.len() as u32;
+        let r = self.split_fan_in(s, &Fan { c: &lst, o: &o, i: &i }, &mut cs, val);
         self.scratch = cs;
+        self.fan = lst;
+        (self.check_out, self.check_inn) = (o, i);
         r
     }
 
-    fn split_fan_in(&self, s: &Split, cs: &mut Vec<u32>, val: u32) -> Result<(u32, u32, u32, u32), RecordFault> {
+    fn split_fan_in(&self, s: &Split, fan: &Fan, cs: &mut Vec<u32>, val: u32) -> Result<(u32, u32, u32, u32), RecordFault> {
         let k = s.k;
         if val as usize > MAX_VALENCE {
             return Err(RecordFault::Valence { vertex: k, valence: val, limit: MAX_VALENCE as u32 });
         }
         let bad_fan = |index, count| RecordFault::BadFan { vertex: k, faces: val, index, count };
-        let out_border = || Some(self.out_border_corner(k)).filter(|&c| c != NONE);
-        let in_border = || Some(self.in_border_corner(k)).filter(|&c| c != NONE);
+        let out_border_i = || fan.out_border();
+        let out_border = || fan.out_border().map(|j| fan.c[j]);
+        let in_border = || fan.in_border().map(|j| fan.c[j]);
         let (start, count) = match s.form {
             Form::FaceCount => {
                 let (j, n) = (s.sel / (val + 1), s.sel % (val + 1));
@@ -431,22 +464,26 @@ impl LevelMesh {
                 return Ok((b, d, ci, co));
             }
         };
-        let first = if start == u32::MAX {
-            out_border().ok_or(RecordFault::Border { vertex: k })?
+        let first_i = if start == u32::MAX {
+            out_border_i().ok_or(RecordFault::Border { vertex: k })?
         } else {
-            cs.sort_unstable();
-            cs[start as usize]
+            // the `start`-th corner in index order
+            cs.clear();
+            cs.extend_from_slice(fan.c);
+            let (_, &mut c, _) = cs.select_nth_unstable(start as usize);
+            fan.c.iter().position(|&x| x == c).unwrap_or(0)
         };
+        let first = fan.c[first_i];
         cs.clear();
         cs.push(first);
-        let mut last = first;
+        let mut last_i = first_i;
         let mut wrapped = false;
         loop {
             if count.is_some_and(|n| cs.len() as u32 == n) {
                 break;
             }
-            let mut c = self.succ(last);
-            if c == NONE {
+            let mut c_i = fan.succ(last_i);
+            if c_i.is_none() {
                 if count.is_none() {
                     break;
                 }
@@ -457,14 +494,16 @@ impl LevelMesh {
                     return Err(RecordFault::BadWalk { vertex: k });
                 }
                 wrapped = true;
-                c = out_border().ok_or(RecordFault::BadWalk { vertex: k })?;
+                c_i = Some(out_border_i().ok_or(RecordFault::BadWalk { vertex: k })?);
             }
-            if c == first || cs.len() as u32 >= val {
+            let Some(c_i) = c_i else { return Err(RecordFault::BadWalk { vertex: k }) };
+            if c_i == first_i || cs.len() as u32 >= val {
                 return Err(RecordFault::BadWalk { vertex: k });
             }
-            cs.push(c);
-            last = c;
+            cs.push(fan.c[c_i]);
+            last_i = c_i;
         }
+        let last = fan.c[last_i];
         let side = |c: Option<u32>| c.ok_or(RecordFault::Border { vertex: k });
         let b = match (s.form, s.side_exists) {
             (Form::BorderCount, false) => NONE,
@@ -479,8 +518,8 @@ impl LevelMesh {
         if b == d || b == k || d == k {
             return Err(RecordFault::RepeatedCorner { face: NONE, vertex: b });
         }
-        let x = if b == NONE { NONE } else { self.corner_with_inn(k, b) };
-        let z = if d == NONE { NONE } else { self.corner_with_out(k, d) };
+        let x = if b == NONE { NONE } else { fan.with_inn(b) };
+        let z = if d == NONE { NONE } else { fan.with_out(d) };
         Ok((b, d, x, z))
     }
 
@@ -629,8 +668,11 @@ impl LevelMesh {
     pub fn rotate_vertex(&mut self, v: u32, forward: bool, validate: bool) -> Result<(), RecordFault> {
         self.check_vertex_id(v)?;
         let mut cs = std::mem::take(&mut self.scratch2);
-        self.corners_of(v, &mut cs);
+        let (mut o, mut i) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
+        self.gather(v, &mut cs, &mut o, &mut i);
+        let fan = Fan { c: &cs, o: &o, i: &i };
         if cs.len() > MAX_VALENCE {
+            (self.check_out, self.check_inn) = (o, i);
             self.scratch2 = cs;
             return Err(RecordFault::Valence {
                 vertex: v,
@@ -642,16 +684,17 @@ impl LevelMesh {
         let mut new = std::mem::take(&mut self.rot_buf);
         new.clear();
         let mut fault = None;
-        for &c in &cs {
-            let g = if forward { self.pred(c) } else { self.succ(c) };
-            if g == NONE {
+        for (j, &c) in cs.iter().enumerate() {
+            let g = if forward { fan.pred(j) } else { fan.succ(j) };
+            let Some(g) = g.map(|g| cs[g]) else {
                 fault = Some(RecordFault::Border { vertex: v });
                 break;
-            }
+            };
             let far = self.corners[step(g, 2) as usize];
             let q = |i| self.corners[step(c, i) as usize];
             new.push(if forward { [far, q(1), q(2)] } else { [q(2), q(3), far] });
         }
+        (self.check_out, self.check_inn) = (o, i);
         if let Some(e) = fault {
             self.scratch2 = cs;
             self.rot_buf = new;
