@@ -2,6 +2,11 @@
 //! lists of corners so the records can find the faces around a vertex. Refining applies a
 //! record, coarsening undoes it exactly.
 //!
+//! Each vertex's corners sit in one small fixed-size slot (spilling to a pooled vector past
+//! [`INLINE`] corners), so the corners of a vertex arrive in one cache line rather than a
+//! chain of dependent list links. The order of a vertex's corners is the order of a list
+//! where each newly attached corner goes first (what every lookup's "first match" means).
+//!
 //! No half-edge twins are kept: "the face after `c` around its vertex" is the corner of the
 //! same vertex whose outgoing edge is `c`'s incoming one, found by scanning that vertex's
 //! few corners. That is all the records need, and it keeps the spec's semantics (and an
@@ -72,6 +77,18 @@ impl Fan<'_> {
     }
 }
 
+/// Corners a vertex slot holds inline.
+const INLINE: usize = 7;
+
+/// The corners of one vertex, oldest attachment first (lookups walk it backwards). With
+/// `n > INLINE` the corners are in the spill vector `a[0]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(32))]
+struct Slot {
+    n: u32,
+    a: [u32; INLINE],
+}
+
 /// The mesh of one level.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(crate) struct LevelMesh {
@@ -79,13 +96,12 @@ pub(crate) struct LevelMesh {
     pub corners: Vec<u32>,
     /// Grid position of every vertex.
     pub pos: Vec<[i32; 3]>,
-    /// First corner of each vertex (`NONE`: none).
-    head: Vec<u32>,
-    /// Next corner of the same vertex.
-    link: Vec<u32>,
-    /// Previous corner of the same vertex (`NONE`: `c` is the head), so a corner leaves its
-    /// list in O(1).
-    back: Vec<u32>,
+    /// The corners of each vertex.
+    slots: Vec<Slot>,
+    /// Corner lists of vertices with more than `INLINE` corners (indexed by `Slot::a[0]`).
+    spill: Vec<Vec<u32>>,
+    /// Unused entries of `spill` (kept with their capacity).
+    spill_free: Vec<u32>,
     /// Largest grid coordinate (`2^bits - 1`).
     pub grid_max: u32,
     /// Lowest and one-past-highest vertex changed since [`Self::take_changes`].
@@ -143,10 +159,8 @@ impl LevelMesh {
     pub fn reserve(&mut self, v: u32, f: u32) {
         let (v, f) = (v as usize, f as usize);
         self.pos.reserve(v.saturating_sub(self.pos.len()));
-        self.head.reserve(v.saturating_sub(self.head.len()));
+        self.slots.reserve(v.saturating_sub(self.slots.len()));
         self.corners.reserve((4 * f).saturating_sub(self.corners.len()));
-        self.link.reserve((4 * f).saturating_sub(self.link.len()));
-        self.back.reserve((4 * f).saturating_sub(self.back.len()));
     }
 
     #[inline]
@@ -187,7 +201,7 @@ impl LevelMesh {
     pub fn push_vertex(&mut self, p: [i32; 3]) -> u32 {
         let v = self.pos.len() as u32;
         self.pos.push(p);
-        self.head.push(NONE);
+        self.slots.push(Slot::default());
         self.touch_v(v);
         v
     }
@@ -198,8 +212,6 @@ impl LevelMesh {
         for (i, &v) in q.iter().enumerate() {
             let c = 4 * f + i as u32;
             self.corners.push(v);
-            self.link.push(NONE);
-            self.back.push(NONE);
             self.attach(c, v);
         }
         self.touch_f(f);
@@ -211,40 +223,168 @@ impl LevelMesh {
             self.detach(c);
         }
         self.corners.truncate(4 * f as usize);
-        self.link.truncate(4 * f as usize);
-        self.back.truncate(4 * f as usize);
         self.touch_f(f);
     }
 
     fn pop_vertex(&mut self) {
         let v = self.vertex_count() - 1;
         self.pos.pop();
-        self.head.pop();
+        if let Some(s) = self.slots.pop() {
+            if s.n as usize > INLINE {
+                self.unspill(s.a[0]);
+            }
+        }
         self.touch_v(v);
+    }
+
+    /// The corners of `v`, oldest first (list order is the reverse).
+    #[inline]
+    fn list(&self, v: u32) -> &[u32] {
+        let s = &self.slots[v as usize];
+        if s.n as usize <= INLINE {
+            &s.a[..s.n as usize]
+        } else {
+            &self.spill[s.a[0] as usize]
+        }
+    }
+
+    /// The corners of `v` in list order (most recently attached first).
+    #[inline]
+    fn around(&self, v: u32) -> impl Iterator<Item = u32> + '_ {
+        self.list(v).iter().rev().copied()
+    }
+
+    /// Returns spill entry `i` to the pool.
+    fn unspill(&mut self, i: u32) {
+        self.spill[i as usize].clear();
+        self.spill_free.push(i);
     }
 
     #[inline]
     fn attach(&mut self, c: u32, v: u32) {
         self.corners[c as usize] = v;
-        let h = self.head[v as usize];
-        self.link[c as usize] = h;
-        self.back[c as usize] = NONE;
-        if h != NONE {
-            self.back[h as usize] = c;
+        self.list_push(v, c);
+    }
+
+    /// Adds `c` to `v`'s corners (first in list order).
+    #[inline]
+    fn list_push(&mut self, v: u32, c: u32) {
+        let s = &mut self.slots[v as usize];
+        let n = s.n as usize;
+        if n < INLINE {
+            s.a[n] = c;
+        } else if n == INLINE {
+            self.attach_spill(c, v);
+            return;
+        } else {
+            self.spill[s.a[0] as usize].push(c);
         }
-        self.head[v as usize] = c;
+        s.n += 1;
+    }
+
+    #[cold]
+    fn attach_spill(&mut self, c: u32, v: u32) {
+        let i = match self.spill_free.pop() {
+            Some(i) => i,
+            None => {
+                self.spill.push(Vec::new());
+                (self.spill.len() - 1) as u32
+            }
+        };
+        let s = &mut self.slots[v as usize];
+        let l = &mut self.spill[i as usize];
+        l.extend_from_slice(&s.a);
+        l.push(c);
+        s.a[0] = i;
+        s.n += 1;
     }
 
     #[inline]
     fn detach(&mut self, c: u32) {
-        let (p, n) = (self.back[c as usize], self.link[c as usize]);
-        if p == NONE {
-            self.head[self.corners[c as usize] as usize] = n;
-        } else {
-            self.link[p as usize] = n;
+        self.list_remove(self.corners[c as usize], c);
+    }
+
+    /// Replaces corner `from` of `v` by `to` in place (`to` takes `from`'s place in the list
+    /// order); false if `v` has no corner `from`.
+    #[inline]
+    fn list_rename(&mut self, v: u32, from: u32, to: u32) -> bool {
+        let s = &mut self.slots[v as usize];
+        let l = if s.n as usize <= INLINE { &mut s.a[..s.n as usize] } else { &mut self.spill[s.a[0] as usize][..] };
+        match l.iter_mut().rev().find(|x| **x == from) {
+            Some(x) => {
+                *x = to;
+                true
+            }
+            None => false,
         }
-        if n != NONE {
-            self.back[n as usize] = p;
+    }
+
+    /// Sets the corners of face `f` to `new`, moving each changed corner between the
+    /// vertices' corner lists; a vertex that keeps a place in the face but at another
+    /// corner has its entry renamed in place rather than removed and added again.
+    fn reface(&mut self, f: u32, new: [u32; 4]) {
+        let b = 4 * f;
+        let old = self.face(f);
+        let mut done = [false; 4];
+        for i in 0..4 {
+            let w = new[i];
+            if old[i] == w {
+                continue;
+            }
+            let from = (0..4).find(|&j| j != i && !done[j] && old[j] == w && new[j] != w);
+            match from {
+                Some(j) if self.list_rename(w, b + j as u32, b + i as u32) => done[j] = true,
+                _ => self.list_push(w, b + i as u32),
+            }
+        }
+        for j in 0..4 {
+            if old[j] != new[j] && !done[j] {
+                self.list_remove(old[j], b + j as u32);
+            }
+        }
+        self.corners[b as usize..b as usize + 4].copy_from_slice(&new);
+        self.touch_f(f);
+    }
+
+    /// Removes `c` from `v`'s corners (keeping the others' order).
+    #[inline]
+    fn list_remove(&mut self, v: u32, c: u32) {
+        let s = &mut self.slots[v as usize];
+        let n = s.n as usize;
+        if n <= INLINE {
+            // shift the corners after `c` down by one (a plain loop: these are a few words)
+            let mut carry = NONE;
+            for j in (0..n).rev() {
+                let x = s.a[j];
+                s.a[j] = carry;
+                if x == c {
+                    s.n -= 1;
+                    return;
+                }
+                carry = x;
+            }
+            // not found: undo the shift (cannot happen while every corner is in its list)
+            for j in (1..n).rev() {
+                s.a[j] = s.a[j - 1];
+            }
+            s.a[0] = carry;
+        } else {
+            self.detach_spill(c, v);
+        }
+    }
+
+    #[cold]
+    fn detach_spill(&mut self, c: u32, v: u32) {
+        let s = &mut self.slots[v as usize];
+        let i = s.a[0];
+        let l = &mut self.spill[i as usize];
+        if let Some(j) = l.iter().rposition(|&x| x == c) {
+            l.remove(j);
+            s.n -= 1;
+            if s.n as usize == INLINE {
+                s.a.copy_from_slice(&l[..INLINE]);
+                self.unspill(i);
+            }
         }
     }
 
@@ -270,11 +410,7 @@ impl LevelMesh {
     /// Corners of `v` into `buf` (list order), at most `MAX_VALENCE + 1`.
     fn corners_of(&self, v: u32, buf: &mut Vec<u32>) {
         buf.clear();
-        let mut c = self.head[v as usize];
-        while c != NONE && buf.len() <= MAX_VALENCE {
-            buf.push(c);
-            c = self.link[c as usize];
-        }
+        buf.extend(self.around(v).take(MAX_VALENCE + 1));
     }
 
     /// Corners of `v` into `cs` as [`Self::corners_of`] does, and their outgoing and incoming
@@ -292,52 +428,27 @@ impl LevelMesh {
     fn pred(&self, c: u32) -> u32 {
         let v = self.corners[c as usize];
         let p = self.out(c);
-        let mut x = self.head[v as usize];
-        while x != NONE {
-            if self.inn(x) == p {
-                return x;
-            }
-            x = self.link[x as usize];
-        }
-        NONE
+        self.around(v).find(|&x| self.inn(x) == p).unwrap_or(NONE)
     }
 
     /// Number of corners (faces) of `v`.
     pub fn corners_of_count(&self, v: u32) -> u32 {
-        let (mut n, mut c) = (0, self.head[v as usize]);
-        while c != NONE {
-            n += 1;
-            c = self.link[c as usize];
-        }
-        n
+        self.slots[v as usize].n
     }
 
     /// The corner of `v` whose outgoing edge ends at `w`, or `NONE`.
     pub fn corner_with_out(&self, v: u32, w: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.out(c) != w {
-            c = self.link[c as usize];
-        }
-        c
+        self.around(v).find(|&c| self.out(c) == w).unwrap_or(NONE)
     }
 
     /// The corner of `v` on its outgoing border edge, or `NONE`.
     pub fn out_border_corner(&self, v: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.pred(c) != NONE {
-            c = self.link[c as usize];
-        }
-        c
+        self.around(v).find(|&c| self.pred(c) == NONE).unwrap_or(NONE)
     }
 
     /// How many corners of `v` have a lower index than `c` (its face's rank around `v`).
     pub fn corner_rank(&self, v: u32, c: u32) -> u32 {
-        let (mut n, mut x) = (0, self.head[v as usize]);
-        while x != NONE {
-            n += (x < c) as u32;
-            x = self.link[x as usize];
-        }
-        n
+        self.list(v).iter().map(|&x| (x < c) as u32).sum()
     }
 
     /// [`Self::split_fan`] for the encoder.
@@ -375,14 +486,21 @@ impl LevelMesh {
     /// Applies the moves forward (`sign` 1, refining) or backward (-1) with coarse step `s`;
     /// all or nothing.
     pub fn apply_moves(&mut self, moves: &[Move], s: i64, sign: i64) -> Result<(), RecordFault> {
-        for m in moves {
-            self.check_vertex_id(m.v)?;
-            self.on_grid(m.v, self.moved(m, s, sign))?;
-        }
-        for m in moves {
-            let p = self.moved(m, s, sign);
-            self.pos[m.v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
-            self.touch_v(m.v);
+        // one pass; a refused move undoes the ones before it, newest first (exact)
+        for (j, m) in moves.iter().enumerate() {
+            match self.check_vertex_id(m.v).and_then(|()| self.on_grid(m.v, self.moved(m, s, sign))) {
+                Ok(p) => {
+                    self.pos[m.v as usize] = p;
+                    self.touch_v(m.v);
+                }
+                Err(e) => {
+                    for m in moves[..j].iter().rev() {
+                        let p = self.moved(m, s, -sign);
+                        self.pos[m.v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
+                    }
+                    return Err(e);
+                }
+            }
         }
         Ok(())
     }
@@ -467,11 +585,10 @@ impl LevelMesh {
         let first_i = if start == u32::MAX {
             out_border_i().ok_or(RecordFault::Border { vertex: k })?
         } else {
-            // the `start`-th corner in index order
-            cs.clear();
-            cs.extend_from_slice(fan.c);
-            let (_, &mut c, _) = cs.select_nth_unstable(start as usize);
-            fan.c.iter().position(|&x| x == c).unwrap_or(0)
+            // the `start`-th corner in index order: the one with `start` corners below it
+            // (the corners are distinct)
+            let rank = |c: u32| fan.c.iter().filter(|&&x| x < c).count();
+            fan.c.iter().position(|&c| rank(c) == start as usize).ok_or_else(|| bad_fan(start, 0))?
         };
         let first = fan.c[first_i];
         cs.clear();
@@ -701,12 +818,11 @@ impl LevelMesh {
             return Err(e);
         }
         for (&c, n) in cs.iter().zip(&new) {
+            let mut q = self.face(c / 4);
             for (i, &w) in n.iter().enumerate() {
-                let cc = step(c, i as u32 + 1);
-                if self.corners[cc as usize] != w {
-                    self.set_corner(cc, w);
-                }
+                q[step(c, i as u32 + 1) as usize & 3] = w;
             }
+            self.reface(c / 4, q);
             if validate {
                 let f = c & !3;
                 self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
@@ -730,10 +846,7 @@ impl LevelMesh {
         let c0 = 4 * face + corner as u32;
         let (a, b) = (self.corners[c0 as usize], self.out(c0));
         // b's corner whose outgoing edge goes to a
-        let mut cb = self.head[b as usize];
-        while cb != NONE && self.out(cb) != a {
-            cb = self.link[cb as usize];
-        }
+        let cb = self.corner_with_out(b, a);
         if cb == NONE {
             return Err(RecordFault::BorderEdge { face, corner });
         }
