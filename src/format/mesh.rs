@@ -89,6 +89,21 @@ struct Slot {
     a: [u32; INLINE],
 }
 
+/// One elementary change a record made to the mesh, in the refining direction: what a
+/// reader records the first (checking) time it applies a transition, so that later passes
+/// replay the transition (forward) or undo it (backward) without looking anything up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Change {
+    /// Corner `c` went from vertex `old` to `new`.
+    Corner { c: u32, old: u32, new: u32 },
+    /// Vertex `v` moved from `old` to `new`.
+    Pos { v: u32, old: [i32; 3], new: [i32; 3] },
+    /// A vertex at `p` was appended.
+    PushVertex { p: [i32; 3] },
+    /// Face `q` was appended.
+    PushFace { q: [u32; 4] },
+}
+
 /// The mesh of one level.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(crate) struct LevelMesh {
@@ -117,6 +132,10 @@ pub(crate) struct LevelMesh {
     touched: Vec<u32>,
     /// A split's corners of `k` in list order (see [`Fan`]).
     fan: Vec<u32>,
+    /// While `recording`, every change is appended to `journal`.
+    pub recording: bool,
+    /// See [`Change`].
+    pub journal: Vec<Change>,
 }
 
 /// Adds `n` coarse steps `s` to `p`.
@@ -199,6 +218,9 @@ impl LevelMesh {
 
     /// Appends a vertex.
     pub fn push_vertex(&mut self, p: [i32; 3]) -> u32 {
+        if self.recording {
+            self.journal.push(Change::PushVertex { p });
+        }
         let v = self.pos.len() as u32;
         self.pos.push(p);
         self.slots.push(Slot::default());
@@ -208,6 +230,9 @@ impl LevelMesh {
 
     /// Appends a face (its vertices must exist).
     pub fn push_face(&mut self, q: [u32; 4]) {
+        if self.recording {
+            self.journal.push(Change::PushFace { q });
+        }
         let f = self.face_count();
         for (i, &v) in q.iter().enumerate() {
             let c = 4 * f + i as u32;
@@ -338,8 +363,13 @@ impl LevelMesh {
             }
         }
         for j in 0..4 {
-            if old[j] != new[j] && !done[j] {
-                self.list_remove(old[j], b + j as u32);
+            if old[j] != new[j] {
+                if !done[j] {
+                    self.list_remove(old[j], b + j as u32);
+                }
+                if self.recording {
+                    self.journal.push(Change::Corner { c: b + j as u32, old: old[j], new: new[j] });
+                }
             }
         }
         self.corners[b as usize..b as usize + 4].copy_from_slice(&new);
@@ -390,6 +420,9 @@ impl LevelMesh {
 
     #[inline]
     fn set_corner(&mut self, c: u32, v: u32) {
+        if self.recording {
+            self.journal.push(Change::Corner { c, old: self.corners[c as usize], new: v });
+        }
         self.detach(c);
         self.attach(c, v);
         self.touch_f(c / 4);
@@ -490,7 +523,7 @@ impl LevelMesh {
         for (j, m) in moves.iter().enumerate() {
             match self.check_vertex_id(m.v).and_then(|()| self.on_grid(m.v, self.moved(m, s, sign))) {
                 Ok(p) => {
-                    self.pos[m.v as usize] = p;
+                    self.set_pos(m.v, p);
                     self.touch_v(m.v);
                 }
                 Err(e) => {
@@ -727,7 +760,7 @@ impl LevelMesh {
         let q = [k, b, vnew, d];
         let r = s.rot as usize;
         self.push_face([q[r], q[(r + 1) % 4], q[(r + 2) % 4], q[(r + 3) % 4]]);
-        self.pos[k as usize] = kf;
+        self.set_pos(k, kf);
         self.touch_v(k);
         if validate {
             self.touched.extend_from_slice(&q);
@@ -891,6 +924,49 @@ impl LevelMesh {
         match spin {
             Spin::Ccw => self.rotate_edge(face, (corner + 1) & 3, Spin::Cw, false),
             Spin::Cw => self.rotate_edge(face, (corner + 3) & 3, Spin::Ccw, false),
+        }
+    }
+
+    /// Moves vertex `v` to `p` (recorded).
+    #[inline]
+    fn set_pos(&mut self, v: u32, p: [i32; 3]) {
+        if self.recording {
+            self.journal.push(Change::Pos { v, old: self.pos[v as usize], new: p });
+        }
+        self.pos[v as usize] = p;
+    }
+
+    /// Replays recorded changes: forward (refining) in order, or backward (coarsening) in
+    /// reverse order. They must be the changes recorded from this very level (forward) or to
+    /// it (backward), which is what makes the replay exact without any check.
+    pub fn replay(&mut self, changes: &[Change], forward: bool) {
+        debug_assert!(!self.recording);
+        if forward {
+            for ch in changes {
+                match *ch {
+                    Change::Corner { c, new, .. } => self.set_corner(c, new),
+                    Change::Pos { v, new, .. } => {
+                        self.pos[v as usize] = new;
+                        self.touch_v(v);
+                    }
+                    Change::PushVertex { p } => {
+                        self.push_vertex(p);
+                    }
+                    Change::PushFace { q } => self.push_face(q),
+                }
+            }
+        } else {
+            for ch in changes.iter().rev() {
+                match *ch {
+                    Change::Corner { c, old, .. } => self.set_corner(c, old),
+                    Change::Pos { v, old, .. } => {
+                        self.pos[v as usize] = old;
+                        self.touch_v(v);
+                    }
+                    Change::PushVertex { .. } => self.pop_vertex(),
+                    Change::PushFace { .. } => self.pop_face(),
+                }
+            }
         }
     }
 

@@ -5,8 +5,12 @@
 //!
 //! Every file is untrusted input: counts, offsets and ids are checked before use, and the
 //! first time a chunk is applied every record is checked to leave a valid quad mesh
-//! (spec §12.3). Afterwards the same records replay without those checks, because undoing and
-//! redoing validated records reproduces validated meshes exactly.
+//! (spec §12.3). That first pass also records each transition's elementary changes to the
+//! mesh (corners reassigned, vertices moved, vertices and faces appended); afterwards the
+//! transition is replayed or undone from that record alone, without parsing, looking up
+//! fans or checking, because undoing and redoing validated records reproduces validated
+//! meshes exactly. The recorded changes are linear in the full mesh and replace the parsed
+//! records of a chunk once all its transitions are recorded.
 
 mod mmap;
 mod scan;
@@ -15,7 +19,7 @@ mod stream;
 pub use stream::LodStream;
 
 use crate::format::header::{ChunkEntry, DecodeLimits, Header};
-use crate::format::mesh::LevelMesh;
+use crate::format::mesh::{Change, LevelMesh};
 use crate::format::records::{parse, Parsed};
 use crate::format::{coarse_step, DecodeError, DecodeErrorKind, Quant};
 use crate::QuadMesh;
@@ -75,16 +79,26 @@ pub struct Lod {
     mesh: LevelMesh,
     /// The base level, to rebuild the current level after a refused record.
     base_mesh: LevelMesh,
-    /// Every chunk's records, parsed the first time the chunk is entered and kept (the
-    /// records are linear in the full mesh), so later passes replay them without
-    /// decompressing or parsing again.
+    /// Chunks' records, parsed the first time the chunk is entered and kept until all its
+    /// transitions are recorded in `replay`.
     parsed: Vec<Parsed>,
+    /// Per chunk, the recorded changes of its transitions checked so far.
+    replay: Vec<Replay>,
     /// Per chunk, whether `parsed` holds it.
     loaded: Vec<bool>,
     /// Per chunk, how many of its transitions have been applied (and checked) once.
     validated: Vec<u32>,
     zbuf: Vec<u8>,
     zstd: Option<Zstd>,
+}
+
+/// The changes of a chunk's first transitions, in the refining direction.
+#[derive(Debug, Default)]
+struct Replay {
+    changes: Vec<Change>,
+    /// End of each recorded transition's changes (transition `t` is
+    /// `ends[t - 1]..ends[t]`, from 0 for the first).
+    ends: Vec<u32>,
 }
 
 /// A reusable zstd context (one allocation per reader, not per chunk).
@@ -158,6 +172,7 @@ impl Lod {
             base_mesh,
             parsed: (0..n).map(|_| Parsed::default()).collect(),
             loaded: vec![false; n],
+            replay: (0..n).map(|_| Replay::default()).collect(),
             zbuf: Vec::new(),
             zstd: None,
         })
@@ -425,8 +440,14 @@ impl Lod {
         // the chunk holding the transition q -> q + 1 (refining) or q - 1 -> q
         let key = if refine { q } else { q - 1 };
         let c = self.index.partition_point(|e| e.quads_end <= key);
-        self.load(c)?;
         let t = (key - self.chunk_start(c)) as usize;
+        let rp = &self.replay[c];
+        if t < rp.ends.len() {
+            let a = if t == 0 { 0 } else { rp.ends[t - 1] as usize };
+            self.mesh.replay(&rp.changes[a..rp.ends[t] as usize], refine);
+            return Ok(());
+        }
+        self.load(c)?;
         let (a, b) = (self.parsed[c].transitions[t] as usize, self.parsed[c].transitions[t + 1] as usize);
         let s = coarse_step(self.header.step_full, self.header.quads_full, key);
         let at = self.chunks_at + self.index[c].offset;
@@ -436,19 +457,45 @@ impl Lod {
         };
         if refine {
             let validate = t as u32 >= self.validated[c];
+            // record the transition when it is the next one of the chunk (always, as levels
+            // are reached in order; otherwise it is checked again next time)
+            let record = validate && t == self.replay[c].ends.len();
+            let start = self.replay[c].changes.len();
+            if record {
+                std::mem::swap(&mut self.mesh.journal, &mut self.replay[c].changes);
+                self.mesh.recording = true;
+            }
+            let mut failed = None;
             for i in a..b {
                 let p = &self.parsed[c];
                 if let Err(f) = self.mesh.refine(&p.records[i], &p.moves, s, validate) {
-                    // A refused record may have left a mesh its inverse cannot undo exactly
-                    // (the inverse assumes a valid mesh), so the level is rebuilt from the
-                    // base through the transitions already checked.
-                    let e = fault(i, f);
-                    self.rebuild(q)?;
-                    return Err(e);
+                    failed = Some(fault(i, f));
+                    break;
                 }
             }
-            if validate {
+            if record {
+                self.mesh.recording = false;
+                std::mem::swap(&mut self.mesh.journal, &mut self.replay[c].changes);
+            }
+            if let Some(e) = failed {
+                // A refused record may have left a mesh its inverse cannot undo exactly
+                // (the inverse assumes a valid mesh), so the level is rebuilt from the
+                // base through the transitions already checked.
+                self.replay[c].changes.truncate(start);
+                self.rebuild(q)?;
+                return Err(e);
+            }
+            if record {
+                let rp = &mut self.replay[c];
+                rp.ends.push(rp.changes.len() as u32);
                 self.validated[c] = t as u32 + 1;
+                if rp.ends.len() + 1 == self.parsed[c].transitions.len() {
+                    // every transition of the chunk is recorded: its records are not needed
+                    rp.changes.shrink_to_fit();
+                    rp.ends.shrink_to_fit();
+                    self.parsed[c] = Parsed::default();
+                    self.loaded[c] = false;
+                }
             }
         } else {
             for i in (a..b).rev() {
