@@ -149,6 +149,44 @@ fn every_level_is_exact_on_all_fixtures() {
     assert!(levels > 1000, "only {levels} levels compared");
 }
 
+/// Jumps between levels in an order that mixes replays of visited levels with first visits
+/// (which check records and need the reader's corner lists up to date after replays): every
+/// level reached equals the same level refined from the base in one go.
+#[test]
+fn random_walks_between_levels_equal_direct_refinement() {
+    for (name, m0) in fixtures() {
+        let opts = BakeOptions { chunk_records: 64, ..BakeOptions::default() };
+        let bytes = bake(&m0, None, &opts, None).unwrap().bytes;
+        let mut lod = Lod::from_bytes(bytes.clone()).unwrap();
+        let (base, full) = (lod.base_quads(), lod.full_quads());
+        let mut direct = std::collections::HashMap::new();
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64 ^ name.len() as u64;
+        let mut frontier = base;
+        for i in 0..120 {
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1_442_695_040_888_963_407);
+            let r = (seed >> 33) as usize;
+            let n = if i % 3 == 0 {
+                // a little past the finest level visited so far
+                (frontier + 1 + r % 7).min(full)
+            } else {
+                base + r % (frontier - base + 1)
+            };
+            frontier = frontier.max(n);
+            lod.set_quad_count(n).unwrap_or_else(|e| panic!("{name}: to {n}: {e}"));
+            let want = direct.entry(n).or_insert_with(|| {
+                let mut d = Lod::from_bytes(bytes.clone()).unwrap();
+                d.set_quad_count(n).unwrap();
+                (d.quads().to_vec(), d.positions_raw().to_vec())
+            });
+            assert_eq!(lod.quads(), &want.0[..], "{name}: level {n} (step {i}) quads");
+            assert_eq!(lod.positions_raw(), &want.1[..], "{name}: level {n} (step {i}) positions");
+        }
+        lod.set_quad_count(full).unwrap();
+        lod.set_quad_count(base).unwrap();
+        lod.set_quad_count(full).unwrap();
+    }
+}
+
 #[test]
 fn bake_is_deterministic_and_base_quads_is_honoured() {
     let m0 = common::wavy(14, 0.5);

@@ -136,6 +136,13 @@ pub(crate) struct LevelMesh {
     pub recording: bool,
     /// See [`Change`].
     pub journal: Vec<Change>,
+    /// Corners changed by [`Self::replay`] since the corner lists were last in step, each
+    /// once, with the vertex whose list holds it (`NONE`: none): a replay leaves the lists
+    /// alone and [`Self::sync_lists`] brings them up to date, at a cost proportional to the
+    /// corners changed, before anything reads them.
+    dirty: Vec<(u32, u32)>,
+    /// Per corner id, whether it is in `dirty`.
+    dirty_mark: Vec<bool>,
 }
 
 /// Adds `n` coarse steps `s` to `p`.
@@ -223,7 +230,11 @@ impl LevelMesh {
         }
         let v = self.pos.len() as u32;
         self.pos.push(p);
-        self.slots.push(Slot::default());
+        // a replay keeps the slot of a vertex it removes (the lists are behind; see `dirty`),
+        // so the vertex's slot may exist already
+        if self.slots.len() < self.pos.len() {
+            self.slots.push(Slot::default());
+        }
         self.touch_v(v);
         v
     }
@@ -254,9 +265,13 @@ impl LevelMesh {
     fn pop_vertex(&mut self) {
         let v = self.vertex_count() - 1;
         self.pos.pop();
-        if let Some(s) = self.slots.pop() {
-            if s.n as usize > INLINE {
-                self.unspill(s.a[0]);
+        // `slots` may be longer than `pos` after a replay (see `push_vertex`); in step the
+        // slots past the vertices are empty
+        while self.slots.len() > v as usize {
+            if let Some(s) = self.slots.pop() {
+                if s.n as usize > INLINE {
+                    self.unspill(s.a[0]);
+                }
             }
         }
         self.touch_v(v);
@@ -265,6 +280,7 @@ impl LevelMesh {
     /// The corners of `v`, oldest first (list order is the reverse).
     #[inline]
     fn list(&self, v: u32) -> &[u32] {
+        debug_assert!(self.dirty.is_empty(), "corner lists read before sync_lists");
         let s = &self.slots[v as usize];
         if s.n as usize <= INLINE {
             &s.a[..s.n as usize]
@@ -938,13 +954,14 @@ impl LevelMesh {
 
     /// Replays recorded changes: forward (refining) in order, or backward (coarsening) in
     /// reverse order. They must be the changes recorded from this very level (forward) or to
-    /// it (backward), which is what makes the replay exact without any check.
+    /// it (backward), which is what makes the replay exact without any check. The corner
+    /// lists are left behind (see `dirty`).
     pub fn replay(&mut self, changes: &[Change], forward: bool) {
         debug_assert!(!self.recording);
         if forward {
             for ch in changes {
                 match *ch {
-                    Change::Corner { c, new, .. } => self.set_corner(c, new),
+                    Change::Corner { c, new, .. } => self.replay_corner(c, new),
                     Change::Pos { v, new, .. } => {
                         self.pos[v as usize] = new;
                         self.touch_v(v);
@@ -952,27 +969,89 @@ impl LevelMesh {
                     Change::PushVertex { p } => {
                         self.push_vertex(p);
                     }
-                    Change::PushFace { q } => self.push_face(q),
+                    Change::PushFace { q } => {
+                        let f = self.face_count();
+                        for c in 4 * f..4 * f + 4 {
+                            self.mark_dirty(c);
+                        }
+                        self.corners.extend_from_slice(&q);
+                        self.touch_f(f);
+                    }
                 }
             }
         } else {
             for ch in changes.iter().rev() {
                 match *ch {
-                    Change::Corner { c, old, .. } => self.set_corner(c, old),
+                    Change::Corner { c, old, .. } => self.replay_corner(c, old),
                     Change::Pos { v, old, .. } => {
                         self.pos[v as usize] = old;
                         self.touch_v(v);
                     }
-                    Change::PushVertex { .. } => self.pop_vertex(),
-                    Change::PushFace { .. } => self.pop_face(),
+                    Change::PushVertex { .. } => {
+                        // the slot stays: the lists are behind
+                        self.pos.pop();
+                        self.touch_v(self.vertex_count());
+                    }
+                    Change::PushFace { .. } => {
+                        let f = self.face_count() - 1;
+                        for c in 4 * f..4 * f + 4 {
+                            self.mark_dirty(c);
+                        }
+                        self.corners.truncate(4 * f as usize);
+                        self.touch_f(f);
+                    }
                 }
             }
         }
     }
 
+    #[inline]
+    fn replay_corner(&mut self, c: u32, v: u32) {
+        self.mark_dirty(c);
+        self.corners[c as usize] = v;
+        self.touch_f(c / 4);
+    }
+
+    /// Notes that corner `c` is about to change without its lists following.
+    #[inline]
+    fn mark_dirty(&mut self, c: u32) {
+        let i = c as usize;
+        if i >= self.dirty_mark.len() {
+            self.dirty_mark.resize((i + 1).max(2 * self.dirty_mark.len()), false);
+        }
+        if !self.dirty_mark[i] {
+            self.dirty_mark[i] = true;
+            self.dirty.push((c, self.corners.get(i).copied().unwrap_or(NONE)));
+        }
+    }
+
+    /// Brings the corner lists up to date after [`Self::replay`]: each changed corner
+    /// leaves the list that holds it and joins its vertex's.
+    pub fn sync_lists(&mut self) {
+        if self.dirty.is_empty() {
+            return;
+        }
+        let mut d = std::mem::take(&mut self.dirty);
+        for &(c, held) in &d {
+            let now = self.corners.get(c as usize).copied().unwrap_or(NONE);
+            if held != now {
+                if held != NONE && (held as usize) < self.slots.len() {
+                    self.list_remove(held, c);
+                }
+                if now != NONE {
+                    self.list_push(now, c);
+                }
+            }
+            self.dirty_mark[c as usize] = false;
+        }
+        d.clear();
+        self.dirty = d;
+    }
+
     /// Applies one record refining. With `validate`, checks that the result is a valid quad
     /// mesh around the change; if not, the record is undone and the fault returned.
     pub fn refine(&mut self, r: &Record, moves: &[Move], step_n: i64, validate: bool) -> Result<(), RecordFault> {
+        self.sync_lists();
         self.touched.clear();
         match *r {
             Record::Moves { start, len } => {
@@ -993,6 +1072,7 @@ impl LevelMesh {
 
     /// Undoes one record (coarsening); the mesh must be the one the record produced.
     pub fn coarsen(&mut self, r: &Record, moves: &[Move], step_n: i64) -> Result<(), RecordFault> {
+        self.sync_lists();
         match *r {
             Record::Moves { start, len } => {
                 self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, -1)
