@@ -94,10 +94,11 @@ struct Slot {
 /// replay the transition (forward) or undo it (backward) without looking anything up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Change {
-    /// Corner `c` went from vertex `old` to `new`.
-    Corner { c: u32, old: u32, new: u32 },
-    /// Vertex `v` moved from `old` to `new`.
-    Pos { v: u32, old: [i32; 3], new: [i32; 3] },
+    // 20 bytes: the record of a file is some 10 of these per record
+    /// Corner `c` went from vertex `old` to `new`; `x` is `old ^ new` (the same both ways).
+    Corner { c: u32, x: u32 },
+    /// Vertex `v` moved by `d` (wrapping: exact both ways).
+    Pos { v: u32, d: [i32; 3] },
     /// A vertex at `p` was appended.
     PushVertex { p: [i32; 3] },
     /// Face `q` was appended.
@@ -384,7 +385,7 @@ impl LevelMesh {
                     self.list_remove(old[j], b + j as u32);
                 }
                 if self.recording {
-                    self.journal.push(Change::Corner { c: b + j as u32, old: old[j], new: new[j] });
+                    self.journal.push(Change::Corner { c: b + j as u32, x: old[j] ^ new[j] });
                 }
             }
         }
@@ -437,7 +438,7 @@ impl LevelMesh {
     #[inline]
     fn set_corner(&mut self, c: u32, v: u32) {
         if self.recording {
-            self.journal.push(Change::Corner { c, old: self.corners[c as usize], new: v });
+            self.journal.push(Change::Corner { c, x: self.corners[c as usize] ^ v });
         }
         self.detach(c);
         self.attach(c, v);
@@ -947,7 +948,8 @@ impl LevelMesh {
     #[inline]
     fn set_pos(&mut self, v: u32, p: [i32; 3]) {
         if self.recording {
-            self.journal.push(Change::Pos { v, old: self.pos[v as usize], new: p });
+            let o = self.pos[v as usize];
+            self.journal.push(Change::Pos { v, d: std::array::from_fn(|a| p[a].wrapping_sub(o[a])) });
         }
         self.pos[v as usize] = p;
     }
@@ -961,9 +963,10 @@ impl LevelMesh {
         if forward {
             for ch in changes {
                 match *ch {
-                    Change::Corner { c, new, .. } => self.replay_corner(c, new),
-                    Change::Pos { v, new, .. } => {
-                        self.pos[v as usize] = new;
+                    Change::Corner { c, x } => self.replay_corner(c, x),
+                    Change::Pos { v, d } => {
+                        let p = &mut self.pos[v as usize];
+                        *p = std::array::from_fn(|a| p[a].wrapping_add(d[a]));
                         self.touch_v(v);
                     }
                     Change::PushVertex { p } => {
@@ -982,9 +985,10 @@ impl LevelMesh {
         } else {
             for ch in changes.iter().rev() {
                 match *ch {
-                    Change::Corner { c, old, .. } => self.replay_corner(c, old),
-                    Change::Pos { v, old, .. } => {
-                        self.pos[v as usize] = old;
+                    Change::Corner { c, x } => self.replay_corner(c, x),
+                    Change::Pos { v, d } => {
+                        let p = &mut self.pos[v as usize];
+                        *p = std::array::from_fn(|a| p[a].wrapping_sub(d[a]));
                         self.touch_v(v);
                     }
                     Change::PushVertex { .. } => {
@@ -1005,10 +1009,11 @@ impl LevelMesh {
         }
     }
 
+    /// Flips corner `c` between its two vertices `old` and `new` (`x = old ^ new`).
     #[inline]
-    fn replay_corner(&mut self, c: u32, v: u32) {
+    fn replay_corner(&mut self, c: u32, x: u32) {
         self.mark_dirty(c);
-        self.corners[c as usize] = v;
+        self.corners[c as usize] ^= x;
         self.touch_f(c / 4);
     }
 
@@ -1164,4 +1169,12 @@ impl LevelMesh {
 
 fn cs_len_u32(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn change_is_compact() {
+        assert_eq!(std::mem::size_of::<super::Change>(), 20);
+    }
 }
