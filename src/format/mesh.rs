@@ -190,6 +190,16 @@ impl LevelMesh {
         self.corners.reserve((4 * f).saturating_sub(self.corners.len()));
     }
 
+    /// Reserves the bookkeeping of replays up to `f` faces (see `dirty`), so that moving
+    /// between recorded levels allocates nothing.
+    pub fn reserve_replay(&mut self, f: u32) {
+        let n = 4 * f as usize;
+        if self.dirty_mark.len() < n {
+            self.dirty_mark.resize(n, false);
+        }
+        self.dirty.reserve(n.saturating_sub(self.dirty.len()));
+    }
+
     #[inline]
     fn touch_v(&mut self, v: u32) {
         self.changed_v.0 = self.changed_v.0.min(v);

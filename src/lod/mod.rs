@@ -159,6 +159,7 @@ impl Lod {
         };
         mesh.touch_all();
         let base_mesh = mesh.clone();
+        mesh.reserve_replay(header.quads_full);
         let n = sc.index.len();
         Ok(Lod {
             available: if sc.complete { n } else { 0 },
