@@ -2,6 +2,11 @@
 //! lists of corners so the records can find the faces around a vertex. Refining applies a
 //! record, coarsening undoes it exactly.
 //!
+//! Each vertex's corners sit in one small fixed-size slot (spilling to a pooled vector past
+//! [`INLINE`] corners), so the corners of a vertex arrive in one cache line rather than a
+//! chain of dependent list links. The order of a vertex's corners is the order of a list
+//! where each newly attached corner goes first (what every lookup's "first match" means).
+//!
 //! No half-edge twins are kept: "the face after `c` around its vertex" is the corner of the
 //! same vertex whose outgoing edge is `c`'s incoming one, found by scanning that vertex's
 //! few corners. That is all the records need, and it keeps the spec's semantics (and an
@@ -22,6 +27,84 @@ const fn step(c: u32, i: u32) -> u32 {
     (c & !3) | ((c + i) & 3)
 }
 
+/// The corners of one vertex in list order with each one's outgoing and incoming neighbour,
+/// gathered once so that the walks around the vertex compare in a few cache lines instead
+/// of re-walking the vertex's corner list. Every lookup takes the first match in list order,
+/// as a walk of the list does (the answers of [`LevelMesh::pred`] and the other list walks).
+struct Fan<'a> {
+    /// Corners, list order.
+    c: &'a [u32],
+    /// `out` of each.
+    o: &'a [u32],
+    /// `inn` of each.
+    i: &'a [u32],
+}
+
+impl Fan<'_> {
+    /// Index of the next face around the vertex after corner `j` (spec: `next_around`): the
+    /// corner whose outgoing edge ends where `j`'s incoming edge starts.
+    #[inline]
+    fn succ(&self, j: usize) -> Option<usize> {
+        let p = self.i[j];
+        self.o.iter().position(|&x| x == p)
+    }
+
+    /// Index of [`LevelMesh::pred`] of corner `j`.
+    #[inline]
+    fn pred(&self, j: usize) -> Option<usize> {
+        let p = self.o[j];
+        self.i.iter().position(|&x| x == p)
+    }
+
+    /// [`LevelMesh::out_border_corner`], as an index.
+    fn out_border(&self) -> Option<usize> {
+        (0..self.c.len()).find(|&j| self.pred(j).is_none())
+    }
+
+    /// Index of the corner on the vertex's incoming border edge (no `succ`).
+    fn in_border(&self) -> Option<usize> {
+        (0..self.c.len()).find(|&j| self.succ(j).is_none())
+    }
+
+    /// [`LevelMesh::corner_with_out`].
+    fn with_out(&self, w: u32) -> u32 {
+        self.o.iter().position(|&x| x == w).map_or(NONE, |j| self.c[j])
+    }
+
+    /// The corner whose incoming edge starts at `w`, or `NONE`.
+    fn with_inn(&self, w: u32) -> u32 {
+        self.i.iter().position(|&x| x == w).map_or(NONE, |j| self.c[j])
+    }
+}
+
+/// Corners a vertex slot holds inline.
+const INLINE: usize = 7;
+
+/// The corners of one vertex, oldest attachment first (lookups walk it backwards). With
+/// `n > INLINE` the corners are in the spill vector `a[0]`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[repr(C, align(32))]
+struct Slot {
+    n: u32,
+    a: [u32; INLINE],
+}
+
+/// One elementary change a record made to the mesh, in the refining direction: what a
+/// reader records the first (checking) time it applies a transition, so that later passes
+/// replay the transition (forward) or undo it (backward) without looking anything up.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Change {
+    // 20 bytes: the record of a file is some 10 of these per record
+    /// Corner `c` went from vertex `old` to `new`; `x` is `old ^ new` (the same both ways).
+    Corner { c: u32, x: u32 },
+    /// Vertex `v` moved by `d` (wrapping: exact both ways).
+    Pos { v: u32, d: [i32; 3] },
+    /// A vertex at `p` was appended.
+    PushVertex { p: [i32; 3] },
+    /// Face `q` was appended.
+    PushFace { q: [u32; 4] },
+}
+
 /// The mesh of one level.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub(crate) struct LevelMesh {
@@ -29,13 +112,12 @@ pub(crate) struct LevelMesh {
     pub corners: Vec<u32>,
     /// Grid position of every vertex.
     pub pos: Vec<[i32; 3]>,
-    /// First corner of each vertex (`NONE`: none).
-    head: Vec<u32>,
-    /// Next corner of the same vertex.
-    link: Vec<u32>,
-    /// Previous corner of the same vertex (`NONE`: `c` is the head), so a corner leaves its
-    /// list in O(1).
-    back: Vec<u32>,
+    /// The corners of each vertex.
+    slots: Vec<Slot>,
+    /// Corner lists of vertices with more than `INLINE` corners (indexed by `Slot::a[0]`).
+    spill: Vec<Vec<u32>>,
+    /// Unused entries of `spill` (kept with their capacity).
+    spill_free: Vec<u32>,
     /// Largest grid coordinate (`2^bits - 1`).
     pub grid_max: u32,
     /// Lowest and one-past-highest vertex changed since [`Self::take_changes`].
@@ -49,6 +131,19 @@ pub(crate) struct LevelMesh {
     check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
     touched: Vec<u32>,
+    /// A split's corners of `k` in list order (see [`Fan`]).
+    fan: Vec<u32>,
+    /// While `recording`, every change is appended to `journal`.
+    pub recording: bool,
+    /// See [`Change`].
+    pub journal: Vec<Change>,
+    /// Corners changed by [`Self::replay`] since the corner lists were last in step, each
+    /// once, with the vertex whose list holds it (`NONE`: none): a replay leaves the lists
+    /// alone and [`Self::sync_lists`] brings them up to date, at a cost proportional to the
+    /// corners changed, before anything reads them.
+    dirty: Vec<(u32, u32)>,
+    /// Per corner id, whether it is in `dirty`.
+    dirty_mark: Vec<bool>,
 }
 
 /// Adds `n` coarse steps `s` to `p`.
@@ -91,10 +186,18 @@ impl LevelMesh {
     pub fn reserve(&mut self, v: u32, f: u32) {
         let (v, f) = (v as usize, f as usize);
         self.pos.reserve(v.saturating_sub(self.pos.len()));
-        self.head.reserve(v.saturating_sub(self.head.len()));
+        self.slots.reserve(v.saturating_sub(self.slots.len()));
         self.corners.reserve((4 * f).saturating_sub(self.corners.len()));
-        self.link.reserve((4 * f).saturating_sub(self.link.len()));
-        self.back.reserve((4 * f).saturating_sub(self.back.len()));
+    }
+
+    /// Reserves the bookkeeping of replays up to `f` faces (see `dirty`), so that moving
+    /// between recorded levels allocates nothing.
+    pub fn reserve_replay(&mut self, f: u32) {
+        let n = 4 * f as usize;
+        if self.dirty_mark.len() < n {
+            self.dirty_mark.resize(n, false);
+        }
+        self.dirty.reserve(n.saturating_sub(self.dirty.len()));
     }
 
     #[inline]
@@ -133,21 +236,29 @@ impl LevelMesh {
 
     /// Appends a vertex.
     pub fn push_vertex(&mut self, p: [i32; 3]) -> u32 {
+        if self.recording {
+            self.journal.push(Change::PushVertex { p });
+        }
         let v = self.pos.len() as u32;
         self.pos.push(p);
-        self.head.push(NONE);
+        // a replay keeps the slot of a vertex it removes (the lists are behind; see `dirty`),
+        // so the vertex's slot may exist already
+        if self.slots.len() < self.pos.len() {
+            self.slots.push(Slot::default());
+        }
         self.touch_v(v);
         v
     }
 
     /// Appends a face (its vertices must exist).
     pub fn push_face(&mut self, q: [u32; 4]) {
+        if self.recording {
+            self.journal.push(Change::PushFace { q });
+        }
         let f = self.face_count();
         for (i, &v) in q.iter().enumerate() {
             let c = 4 * f + i as u32;
             self.corners.push(v);
-            self.link.push(NONE);
-            self.back.push(NONE);
             self.attach(c, v);
         }
         self.touch_f(f);
@@ -159,45 +270,186 @@ impl LevelMesh {
             self.detach(c);
         }
         self.corners.truncate(4 * f as usize);
-        self.link.truncate(4 * f as usize);
-        self.back.truncate(4 * f as usize);
         self.touch_f(f);
     }
 
     fn pop_vertex(&mut self) {
         let v = self.vertex_count() - 1;
         self.pos.pop();
-        self.head.pop();
+        // `slots` may be longer than `pos` after a replay (see `push_vertex`); in step the
+        // slots past the vertices are empty
+        while self.slots.len() > v as usize {
+            if let Some(s) = self.slots.pop() {
+                if s.n as usize > INLINE {
+                    self.unspill(s.a[0]);
+                }
+            }
+        }
         self.touch_v(v);
+    }
+
+    /// The corners of `v`, oldest first (list order is the reverse).
+    #[inline]
+    fn list(&self, v: u32) -> &[u32] {
+        debug_assert!(self.dirty.is_empty(), "corner lists read before sync_lists");
+        let s = &self.slots[v as usize];
+        if s.n as usize <= INLINE {
+            &s.a[..s.n as usize]
+        } else {
+            &self.spill[s.a[0] as usize]
+        }
+    }
+
+    /// The corners of `v` in list order (most recently attached first).
+    #[inline]
+    fn around(&self, v: u32) -> impl Iterator<Item = u32> + '_ {
+        self.list(v).iter().rev().copied()
+    }
+
+    /// Returns spill entry `i` to the pool.
+    fn unspill(&mut self, i: u32) {
+        self.spill[i as usize].clear();
+        self.spill_free.push(i);
     }
 
     #[inline]
     fn attach(&mut self, c: u32, v: u32) {
         self.corners[c as usize] = v;
-        let h = self.head[v as usize];
-        self.link[c as usize] = h;
-        self.back[c as usize] = NONE;
-        if h != NONE {
-            self.back[h as usize] = c;
+        self.list_push(v, c);
+    }
+
+    /// Adds `c` to `v`'s corners (first in list order).
+    #[inline]
+    fn list_push(&mut self, v: u32, c: u32) {
+        let s = &mut self.slots[v as usize];
+        let n = s.n as usize;
+        if n < INLINE {
+            s.a[n] = c;
+        } else if n == INLINE {
+            self.attach_spill(c, v);
+            return;
+        } else {
+            self.spill[s.a[0] as usize].push(c);
         }
-        self.head[v as usize] = c;
+        s.n += 1;
+    }
+
+    #[cold]
+    fn attach_spill(&mut self, c: u32, v: u32) {
+        let i = match self.spill_free.pop() {
+            Some(i) => i,
+            None => {
+                self.spill.push(Vec::new());
+                (self.spill.len() - 1) as u32
+            }
+        };
+        let s = &mut self.slots[v as usize];
+        let l = &mut self.spill[i as usize];
+        l.extend_from_slice(&s.a);
+        l.push(c);
+        s.a[0] = i;
+        s.n += 1;
     }
 
     #[inline]
     fn detach(&mut self, c: u32) {
-        let (p, n) = (self.back[c as usize], self.link[c as usize]);
-        if p == NONE {
-            self.head[self.corners[c as usize] as usize] = n;
-        } else {
-            self.link[p as usize] = n;
+        self.list_remove(self.corners[c as usize], c);
+    }
+
+    /// Replaces corner `from` of `v` by `to` in place (`to` takes `from`'s place in the list
+    /// order); false if `v` has no corner `from`.
+    #[inline]
+    fn list_rename(&mut self, v: u32, from: u32, to: u32) -> bool {
+        let s = &mut self.slots[v as usize];
+        let l = if s.n as usize <= INLINE { &mut s.a[..s.n as usize] } else { &mut self.spill[s.a[0] as usize][..] };
+        match l.iter_mut().rev().find(|x| **x == from) {
+            Some(x) => {
+                *x = to;
+                true
+            }
+            None => false,
         }
-        if n != NONE {
-            self.back[n as usize] = p;
+    }
+
+    /// Sets the corners of face `f` to `new`, moving each changed corner between the
+    /// vertices' corner lists; a vertex that keeps a place in the face but at another
+    /// corner has its entry renamed in place rather than removed and added again.
+    fn reface(&mut self, f: u32, new: [u32; 4]) {
+        let b = 4 * f;
+        let old = self.face(f);
+        let mut done = [false; 4];
+        for i in 0..4 {
+            let w = new[i];
+            if old[i] == w {
+                continue;
+            }
+            let from = (0..4).find(|&j| j != i && !done[j] && old[j] == w && new[j] != w);
+            match from {
+                Some(j) if self.list_rename(w, b + j as u32, b + i as u32) => done[j] = true,
+                _ => self.list_push(w, b + i as u32),
+            }
+        }
+        for j in 0..4 {
+            if old[j] != new[j] {
+                if !done[j] {
+                    self.list_remove(old[j], b + j as u32);
+                }
+                if self.recording {
+                    self.journal.push(Change::Corner { c: b + j as u32, x: old[j] ^ new[j] });
+                }
+            }
+        }
+        self.corners[b as usize..b as usize + 4].copy_from_slice(&new);
+        self.touch_f(f);
+    }
+
+    /// Removes `c` from `v`'s corners (keeping the others' order).
+    #[inline]
+    fn list_remove(&mut self, v: u32, c: u32) {
+        let s = &mut self.slots[v as usize];
+        let n = s.n as usize;
+        if n <= INLINE {
+            // shift the corners after `c` down by one (a plain loop: these are a few words)
+            let mut carry = NONE;
+            for j in (0..n).rev() {
+                let x = s.a[j];
+                s.a[j] = carry;
+                if x == c {
+                    s.n -= 1;
+                    return;
+                }
+                carry = x;
+            }
+            // not found: undo the shift (cannot happen while every corner is in its list)
+            for j in (1..n).rev() {
+                s.a[j] = s.a[j - 1];
+            }
+            s.a[0] = carry;
+        } else {
+            self.detach_spill(c, v);
+        }
+    }
+
+    #[cold]
+    fn detach_spill(&mut self, c: u32, v: u32) {
+        let s = &mut self.slots[v as usize];
+        let i = s.a[0];
+        let l = &mut self.spill[i as usize];
+        if let Some(j) = l.iter().rposition(|&x| x == c) {
+            l.remove(j);
+            s.n -= 1;
+            if s.n as usize == INLINE {
+                s.a.copy_from_slice(&l[..INLINE]);
+                self.unspill(i);
+            }
         }
     }
 
     #[inline]
     fn set_corner(&mut self, c: u32, v: u32) {
+        if self.recording {
+            self.journal.push(Change::Corner { c, x: self.corners[c as usize] ^ v });
+        }
         self.detach(c);
         self.attach(c, v);
         self.touch_f(c / 4);
@@ -218,27 +470,17 @@ impl LevelMesh {
     /// Corners of `v` into `buf` (list order), at most `MAX_VALENCE + 1`.
     fn corners_of(&self, v: u32, buf: &mut Vec<u32>) {
         buf.clear();
-        let mut c = self.head[v as usize];
-        while c != NONE && buf.len() <= MAX_VALENCE {
-            buf.push(c);
-            c = self.link[c as usize];
-        }
+        buf.extend(self.around(v).take(MAX_VALENCE + 1));
     }
 
-    /// The corner of the same vertex whose outgoing edge ends where `c`'s incoming edge
-    /// starts: the next face around the vertex (spec: `next_around`).
-    #[inline]
-    fn succ(&self, c: u32) -> u32 {
-        let v = self.corners[c as usize];
-        let p = self.inn(c);
-        let mut x = self.head[v as usize];
-        while x != NONE {
-            if self.out(x) == p {
-                return x;
-            }
-            x = self.link[x as usize];
-        }
-        NONE
+    /// Corners of `v` into `cs` as [`Self::corners_of`] does, and their outgoing and incoming
+    /// neighbours into `o` and `i`.
+    fn gather(&self, v: u32, cs: &mut Vec<u32>, o: &mut Vec<u32>, i: &mut Vec<u32>) {
+        self.corners_of(v, cs);
+        o.clear();
+        i.clear();
+        o.extend(cs.iter().map(|&c| self.out(c)));
+        i.extend(cs.iter().map(|&c| self.inn(c)));
     }
 
     /// The corner whose incoming edge starts where `c`'s outgoing edge ends (`prev_around`).
@@ -246,70 +488,27 @@ impl LevelMesh {
     fn pred(&self, c: u32) -> u32 {
         let v = self.corners[c as usize];
         let p = self.out(c);
-        let mut x = self.head[v as usize];
-        while x != NONE {
-            if self.inn(x) == p {
-                return x;
-            }
-            x = self.link[x as usize];
-        }
-        NONE
+        self.around(v).find(|&x| self.inn(x) == p).unwrap_or(NONE)
     }
 
     /// Number of corners (faces) of `v`.
     pub fn corners_of_count(&self, v: u32) -> u32 {
-        let (mut n, mut c) = (0, self.head[v as usize]);
-        while c != NONE {
-            n += 1;
-            c = self.link[c as usize];
-        }
-        n
+        self.slots[v as usize].n
     }
 
     /// The corner of `v` whose outgoing edge ends at `w`, or `NONE`.
     pub fn corner_with_out(&self, v: u32, w: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.out(c) != w {
-            c = self.link[c as usize];
-        }
-        c
-    }
-
-    /// The corner of `v` whose incoming edge starts at `w`, or `NONE`.
-    pub fn corner_with_inn(&self, v: u32, w: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.inn(c) != w {
-            c = self.link[c as usize];
-        }
-        c
+        self.around(v).find(|&c| self.out(c) == w).unwrap_or(NONE)
     }
 
     /// The corner of `v` on its outgoing border edge, or `NONE`.
     pub fn out_border_corner(&self, v: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.pred(c) != NONE {
-            c = self.link[c as usize];
-        }
-        c
-    }
-
-    /// The corner of `v` on its incoming border edge, or `NONE`.
-    pub fn in_border_corner(&self, v: u32) -> u32 {
-        let mut c = self.head[v as usize];
-        while c != NONE && self.succ(c) != NONE {
-            c = self.link[c as usize];
-        }
-        c
+        self.around(v).find(|&c| self.pred(c) == NONE).unwrap_or(NONE)
     }
 
     /// How many corners of `v` have a lower index than `c` (its face's rank around `v`).
     pub fn corner_rank(&self, v: u32, c: u32) -> u32 {
-        let (mut n, mut x) = (0, self.head[v as usize]);
-        while x != NONE {
-            n += (x < c) as u32;
-            x = self.link[x as usize];
-        }
-        n
+        self.list(v).iter().map(|&x| (x < c) as u32).sum()
     }
 
     /// [`Self::split_fan`] for the encoder.
@@ -347,14 +546,21 @@ impl LevelMesh {
     /// Applies the moves forward (`sign` 1, refining) or backward (-1) with coarse step `s`;
     /// all or nothing.
     pub fn apply_moves(&mut self, moves: &[Move], s: i64, sign: i64) -> Result<(), RecordFault> {
-        for m in moves {
-            self.check_vertex_id(m.v)?;
-            self.on_grid(m.v, self.moved(m, s, sign))?;
-        }
-        for m in moves {
-            let p = self.moved(m, s, sign);
-            self.pos[m.v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
-            self.touch_v(m.v);
+        // one pass; a refused move undoes the ones before it, newest first (exact)
+        for (j, m) in moves.iter().enumerate() {
+            match self.check_vertex_id(m.v).and_then(|()| self.on_grid(m.v, self.moved(m, s, sign))) {
+                Ok(p) => {
+                    self.set_pos(m.v, p);
+                    self.touch_v(m.v);
+                }
+                Err(e) => {
+                    for m in moves[..j].iter().rev() {
+                        let p = self.moved(m, s, -sign);
+                        self.pos[m.v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
+                    }
+                    return Err(e);
+                }
+            }
         }
         Ok(())
     }
@@ -372,21 +578,26 @@ impl LevelMesh {
         let k = s.k;
         self.check_vertex_id(k)?;
         let mut cs = std::mem::take(&mut self.scratch);
-        self.corners_of(k, &mut cs);
-        let val = cs.len() as u32;
-        let r = self.split_fan_in(s, &mut cs, val);
+        let mut lst = std::mem::take(&mut self.fan);
+        let (mut o, mut i) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
+        self.gather(k, &mut lst, &mut o, &mut i);
+        let val = lst.len() as u32;
+        let r = self.split_fan_in(s, &Fan { c: &lst, o: &o, i: &i }, &mut cs, val);
         self.scratch = cs;
+        self.fan = lst;
+        (self.check_out, self.check_inn) = (o, i);
         r
     }
 
-    fn split_fan_in(&self, s: &Split, cs: &mut Vec<u32>, val: u32) -> Result<(u32, u32, u32, u32), RecordFault> {
+    fn split_fan_in(&self, s: &Split, fan: &Fan, cs: &mut Vec<u32>, val: u32) -> Result<(u32, u32, u32, u32), RecordFault> {
         let k = s.k;
         if val as usize > MAX_VALENCE {
             return Err(RecordFault::Valence { vertex: k, valence: val, limit: MAX_VALENCE as u32 });
         }
         let bad_fan = |index, count| RecordFault::BadFan { vertex: k, faces: val, index, count };
-        let out_border = || Some(self.out_border_corner(k)).filter(|&c| c != NONE);
-        let in_border = || Some(self.in_border_corner(k)).filter(|&c| c != NONE);
+        let out_border_i = || fan.out_border();
+        let out_border = || fan.out_border().map(|j| fan.c[j]);
+        let in_border = || fan.in_border().map(|j| fan.c[j]);
         let (start, count) = match s.form {
             Form::FaceCount => {
                 let (j, n) = (s.sel / (val + 1), s.sel % (val + 1));
@@ -431,22 +642,25 @@ impl LevelMesh {
                 return Ok((b, d, ci, co));
             }
         };
-        let first = if start == u32::MAX {
-            out_border().ok_or(RecordFault::Border { vertex: k })?
+        let first_i = if start == u32::MAX {
+            out_border_i().ok_or(RecordFault::Border { vertex: k })?
         } else {
-            cs.sort_unstable();
-            cs[start as usize]
+            // the `start`-th corner in index order: the one with `start` corners below it
+            // (the corners are distinct)
+            let rank = |c: u32| fan.c.iter().filter(|&&x| x < c).count();
+            fan.c.iter().position(|&c| rank(c) == start as usize).ok_or_else(|| bad_fan(start, 0))?
         };
+        let first = fan.c[first_i];
         cs.clear();
         cs.push(first);
-        let mut last = first;
+        let mut last_i = first_i;
         let mut wrapped = false;
         loop {
             if count.is_some_and(|n| cs.len() as u32 == n) {
                 break;
             }
-            let mut c = self.succ(last);
-            if c == NONE {
+            let mut c_i = fan.succ(last_i);
+            if c_i.is_none() {
                 if count.is_none() {
                     break;
                 }
@@ -457,14 +671,16 @@ impl LevelMesh {
                     return Err(RecordFault::BadWalk { vertex: k });
                 }
                 wrapped = true;
-                c = out_border().ok_or(RecordFault::BadWalk { vertex: k })?;
+                c_i = Some(out_border_i().ok_or(RecordFault::BadWalk { vertex: k })?);
             }
-            if c == first || cs.len() as u32 >= val {
+            let Some(c_i) = c_i else { return Err(RecordFault::BadWalk { vertex: k }) };
+            if c_i == first_i || cs.len() as u32 >= val {
                 return Err(RecordFault::BadWalk { vertex: k });
             }
-            cs.push(c);
-            last = c;
+            cs.push(fan.c[c_i]);
+            last_i = c_i;
         }
+        let last = fan.c[last_i];
         let side = |c: Option<u32>| c.ok_or(RecordFault::Border { vertex: k });
         let b = match (s.form, s.side_exists) {
             (Form::BorderCount, false) => NONE,
@@ -479,8 +695,8 @@ impl LevelMesh {
         if b == d || b == k || d == k {
             return Err(RecordFault::RepeatedCorner { face: NONE, vertex: b });
         }
-        let x = if b == NONE { NONE } else { self.corner_with_inn(k, b) };
-        let z = if d == NONE { NONE } else { self.corner_with_out(k, d) };
+        let x = if b == NONE { NONE } else { fan.with_inn(b) };
+        let z = if d == NONE { NONE } else { fan.with_out(d) };
         Ok((b, d, x, z))
     }
 
@@ -571,7 +787,7 @@ impl LevelMesh {
         let q = [k, b, vnew, d];
         let r = s.rot as usize;
         self.push_face([q[r], q[(r + 1) % 4], q[(r + 2) % 4], q[(r + 3) % 4]]);
-        self.pos[k as usize] = kf;
+        self.set_pos(k, kf);
         self.touch_v(k);
         if validate {
             self.touched.extend_from_slice(&q);
@@ -629,8 +845,11 @@ impl LevelMesh {
     pub fn rotate_vertex(&mut self, v: u32, forward: bool, validate: bool) -> Result<(), RecordFault> {
         self.check_vertex_id(v)?;
         let mut cs = std::mem::take(&mut self.scratch2);
-        self.corners_of(v, &mut cs);
+        let (mut o, mut i) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
+        self.gather(v, &mut cs, &mut o, &mut i);
+        let fan = Fan { c: &cs, o: &o, i: &i };
         if cs.len() > MAX_VALENCE {
+            (self.check_out, self.check_inn) = (o, i);
             self.scratch2 = cs;
             return Err(RecordFault::Valence {
                 vertex: v,
@@ -642,28 +861,28 @@ impl LevelMesh {
         let mut new = std::mem::take(&mut self.rot_buf);
         new.clear();
         let mut fault = None;
-        for &c in &cs {
-            let g = if forward { self.pred(c) } else { self.succ(c) };
-            if g == NONE {
+        for (j, &c) in cs.iter().enumerate() {
+            let g = if forward { fan.pred(j) } else { fan.succ(j) };
+            let Some(g) = g.map(|g| cs[g]) else {
                 fault = Some(RecordFault::Border { vertex: v });
                 break;
-            }
+            };
             let far = self.corners[step(g, 2) as usize];
             let q = |i| self.corners[step(c, i) as usize];
             new.push(if forward { [far, q(1), q(2)] } else { [q(2), q(3), far] });
         }
+        (self.check_out, self.check_inn) = (o, i);
         if let Some(e) = fault {
             self.scratch2 = cs;
             self.rot_buf = new;
             return Err(e);
         }
         for (&c, n) in cs.iter().zip(&new) {
+            let mut q = self.face(c / 4);
             for (i, &w) in n.iter().enumerate() {
-                let cc = step(c, i as u32 + 1);
-                if self.corners[cc as usize] != w {
-                    self.set_corner(cc, w);
-                }
+                q[step(c, i as u32 + 1) as usize & 3] = w;
             }
+            self.reface(c / 4, q);
             if validate {
                 let f = c & !3;
                 self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
@@ -687,10 +906,7 @@ impl LevelMesh {
         let c0 = 4 * face + corner as u32;
         let (a, b) = (self.corners[c0 as usize], self.out(c0));
         // b's corner whose outgoing edge goes to a
-        let mut cb = self.head[b as usize];
-        while cb != NONE && self.out(cb) != a {
-            cb = self.link[cb as usize];
-        }
+        let cb = self.corner_with_out(b, a);
         if cb == NONE {
             return Err(RecordFault::BorderEdge { face, corner });
         }
@@ -738,9 +954,119 @@ impl LevelMesh {
         }
     }
 
+    /// Moves vertex `v` to `p` (recorded).
+    #[inline]
+    fn set_pos(&mut self, v: u32, p: [i32; 3]) {
+        if self.recording {
+            let o = self.pos[v as usize];
+            self.journal.push(Change::Pos { v, d: std::array::from_fn(|a| p[a].wrapping_sub(o[a])) });
+        }
+        self.pos[v as usize] = p;
+    }
+
+    /// Replays recorded changes: forward (refining) in order, or backward (coarsening) in
+    /// reverse order. They must be the changes recorded from this very level (forward) or to
+    /// it (backward), which is what makes the replay exact without any check. The corner
+    /// lists are left behind (see `dirty`).
+    pub fn replay(&mut self, changes: &[Change], forward: bool) {
+        debug_assert!(!self.recording);
+        if forward {
+            for ch in changes {
+                match *ch {
+                    Change::Corner { c, x } => self.replay_corner(c, x),
+                    Change::Pos { v, d } => {
+                        let p = &mut self.pos[v as usize];
+                        *p = std::array::from_fn(|a| p[a].wrapping_add(d[a]));
+                        self.touch_v(v);
+                    }
+                    Change::PushVertex { p } => {
+                        self.push_vertex(p);
+                    }
+                    Change::PushFace { q } => {
+                        let f = self.face_count();
+                        for c in 4 * f..4 * f + 4 {
+                            self.mark_dirty(c);
+                        }
+                        self.corners.extend_from_slice(&q);
+                        self.touch_f(f);
+                    }
+                }
+            }
+        } else {
+            for ch in changes.iter().rev() {
+                match *ch {
+                    Change::Corner { c, x } => self.replay_corner(c, x),
+                    Change::Pos { v, d } => {
+                        let p = &mut self.pos[v as usize];
+                        *p = std::array::from_fn(|a| p[a].wrapping_sub(d[a]));
+                        self.touch_v(v);
+                    }
+                    Change::PushVertex { .. } => {
+                        // the slot stays: the lists are behind
+                        self.pos.pop();
+                        self.touch_v(self.vertex_count());
+                    }
+                    Change::PushFace { .. } => {
+                        let f = self.face_count() - 1;
+                        for c in 4 * f..4 * f + 4 {
+                            self.mark_dirty(c);
+                        }
+                        self.corners.truncate(4 * f as usize);
+                        self.touch_f(f);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Flips corner `c` between its two vertices `old` and `new` (`x = old ^ new`).
+    #[inline]
+    fn replay_corner(&mut self, c: u32, x: u32) {
+        self.mark_dirty(c);
+        self.corners[c as usize] ^= x;
+        self.touch_f(c / 4);
+    }
+
+    /// Notes that corner `c` is about to change without its lists following.
+    #[inline]
+    fn mark_dirty(&mut self, c: u32) {
+        let i = c as usize;
+        if i >= self.dirty_mark.len() {
+            self.dirty_mark.resize((i + 1).max(2 * self.dirty_mark.len()), false);
+        }
+        if !self.dirty_mark[i] {
+            self.dirty_mark[i] = true;
+            self.dirty.push((c, self.corners.get(i).copied().unwrap_or(NONE)));
+        }
+    }
+
+    /// Brings the corner lists up to date after [`Self::replay`]: each changed corner
+    /// leaves the list that holds it and joins its vertex's.
+    pub fn sync_lists(&mut self) {
+        if self.dirty.is_empty() {
+            return;
+        }
+        let mut d = std::mem::take(&mut self.dirty);
+        for &(c, held) in &d {
+            let now = self.corners.get(c as usize).copied().unwrap_or(NONE);
+            if held != now {
+                if held != NONE && (held as usize) < self.slots.len() {
+                    self.list_remove(held, c);
+                }
+                if now != NONE {
+                    self.list_push(now, c);
+                }
+            }
+            self.dirty_mark[c as usize] = false;
+        }
+        d.clear();
+        self.dirty = d;
+    }
+
     /// Applies one record refining. With `validate`, checks that the result is a valid quad
     /// mesh around the change; if not, the record is undone and the fault returned.
     pub fn refine(&mut self, r: &Record, moves: &[Move], step_n: i64, validate: bool) -> Result<(), RecordFault> {
+        self.sync_lists();
         self.touched.clear();
         match *r {
             Record::Moves { start, len } => {
@@ -761,6 +1087,7 @@ impl LevelMesh {
 
     /// Undoes one record (coarsening); the mesh must be the one the record produced.
     pub fn coarsen(&mut self, r: &Record, moves: &[Move], step_n: i64) -> Result<(), RecordFault> {
+        self.sync_lists();
         match *r {
             Record::Moves { start, len } => {
                 self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, -1)
@@ -852,4 +1179,12 @@ impl LevelMesh {
 
 fn cs_len_u32(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn change_is_compact() {
+        assert_eq!(std::mem::size_of::<super::Change>(), 20);
+    }
 }

@@ -5,8 +5,12 @@
 //!
 //! Every file is untrusted input: counts, offsets and ids are checked before use, and the
 //! first time a chunk is applied every record is checked to leave a valid quad mesh
-//! (spec §12.3). Afterwards the same records replay without those checks, because undoing and
-//! redoing validated records reproduces validated meshes exactly.
+//! (spec §12.3). That first pass also records each transition's elementary changes to the
+//! mesh (corners reassigned, vertices moved, vertices and faces appended); afterwards the
+//! transition is replayed or undone from that record alone, without parsing, looking up
+//! fans or checking, because undoing and redoing validated records reproduces validated
+//! meshes exactly. The recorded changes are linear in the full mesh and replace the parsed
+//! records of a chunk once all its transitions are recorded.
 
 mod mmap;
 mod scan;
@@ -15,8 +19,8 @@ mod stream;
 pub use stream::LodStream;
 
 use crate::format::header::{ChunkEntry, DecodeLimits, Header};
-use crate::format::mesh::LevelMesh;
-use crate::format::records::{parse, Parsed, Record};
+use crate::format::mesh::{Change, LevelMesh};
+use crate::format::records::{parse, Parsed};
 use crate::format::{coarse_step, DecodeError, DecodeErrorKind, Quant};
 use crate::QuadMesh;
 use std::ops::Range;
@@ -75,12 +79,26 @@ pub struct Lod {
     mesh: LevelMesh,
     /// The base level, to rebuild the current level after a refused record.
     base_mesh: LevelMesh,
-    parsed: Parsed,
-    parsed_chunk: Option<usize>,
+    /// Chunks' records, parsed the first time the chunk is entered and kept until all its
+    /// transitions are recorded in `replay`.
+    parsed: Vec<Parsed>,
+    /// Per chunk, the recorded changes of its transitions checked so far.
+    replay: Vec<Replay>,
+    /// Per chunk, whether `parsed` holds it.
+    loaded: Vec<bool>,
     /// Per chunk, how many of its transitions have been applied (and checked) once.
     validated: Vec<u32>,
     zbuf: Vec<u8>,
     zstd: Option<Zstd>,
+}
+
+/// The changes of a chunk's first transitions, in the refining direction.
+#[derive(Debug, Default)]
+struct Replay {
+    changes: Vec<Change>,
+    /// End of each recorded transition's changes (transition `t` is
+    /// `ends[t - 1]..ends[t]`, from 0 for the first).
+    ends: Vec<u32>,
 }
 
 /// A reusable zstd context (one allocation per reader, not per chunk).
@@ -141,6 +159,7 @@ impl Lod {
         };
         mesh.touch_all();
         let base_mesh = mesh.clone();
+        mesh.reserve_replay(header.quads_full);
         let n = sc.index.len();
         Ok(Lod {
             available: if sc.complete { n } else { 0 },
@@ -152,8 +171,9 @@ impl Lod {
             chunks_at: sc.chunks_at,
             mesh,
             base_mesh,
-            parsed: Parsed::default(),
-            parsed_chunk: None,
+            parsed: (0..n).map(|_| Parsed::default()).collect(),
+            loaded: vec![false; n],
+            replay: (0..n).map(|_| Replay::default()).collect(),
             zbuf: Vec::new(),
             zstd: None,
         })
@@ -349,11 +369,17 @@ impl Lod {
         }
     }
 
-    /// Makes `parsed` hold chunk `c`.
+    /// Makes `parsed[c]` hold chunk `c` (decompressed and parsed once, then kept).
+    #[inline]
     fn load(&mut self, c: usize) -> Result<(), DecodeError> {
-        if self.parsed_chunk == Some(c) {
+        if self.loaded[c] {
             return Ok(());
         }
+        self.load_cold(c)
+    }
+
+    #[cold]
+    fn load_cold(&mut self, c: usize) -> Result<(), DecodeError> {
         let e = self.index[c];
         let at = self.chunks_at + e.offset;
         let src = &self.data[at as usize..(at + e.compressed_len as u64) as usize];
@@ -378,21 +404,24 @@ impl Lod {
             self.zstd = Some(Zstd(d));
         }
         let Some(Zstd(d)) = self.zstd.as_mut() else { unreachable!("set above") };
-        self.parsed_chunk = None;
         scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
         let start = (self.chunk_vertices_start(c), self.chunk_start(c));
-        parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), &mut self.parsed)?;
-        if self.parsed.records.len() != e.records as usize {
+        let parsed = &mut self.parsed[c];
+        parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), parsed)?;
+        if parsed.records.len() != e.records as usize {
             return Err(DecodeError {
                 offset: at,
                 kind: DecodeErrorKind::Mismatch {
                     what: "chunk records",
-                    found: self.parsed.records.len() as u64,
+                    found: parsed.records.len() as u64,
                     expected: e.records as u64,
                 },
             });
         }
-        self.parsed_chunk = Some(c);
+        parsed.records.shrink_to_fit();
+        parsed.moves.shrink_to_fit();
+        parsed.transitions.shrink_to_fit();
+        self.loaded[c] = true;
         Ok(())
     }
 
@@ -412,9 +441,15 @@ impl Lod {
         // the chunk holding the transition q -> q + 1 (refining) or q - 1 -> q
         let key = if refine { q } else { q - 1 };
         let c = self.index.partition_point(|e| e.quads_end <= key);
-        self.load(c)?;
         let t = (key - self.chunk_start(c)) as usize;
-        let (a, b) = (self.parsed.transitions[t] as usize, self.parsed.transitions[t + 1] as usize);
+        let rp = &self.replay[c];
+        if t < rp.ends.len() {
+            let a = if t == 0 { 0 } else { rp.ends[t - 1] as usize };
+            self.mesh.replay(&rp.changes[a..rp.ends[t] as usize], refine);
+            return Ok(());
+        }
+        self.load(c)?;
+        let (a, b) = (self.parsed[c].transitions[t] as usize, self.parsed[c].transitions[t + 1] as usize);
         let s = coarse_step(self.header.step_full, self.header.quads_full, key);
         let at = self.chunks_at + self.index[c].offset;
         let fault = |i: usize, fault| DecodeError {
@@ -423,24 +458,50 @@ impl Lod {
         };
         if refine {
             let validate = t as u32 >= self.validated[c];
+            // record the transition when it is the next one of the chunk (always, as levels
+            // are reached in order; otherwise it is checked again next time)
+            let record = validate && t == self.replay[c].ends.len();
+            let start = self.replay[c].changes.len();
+            if record {
+                std::mem::swap(&mut self.mesh.journal, &mut self.replay[c].changes);
+                self.mesh.recording = true;
+            }
+            let mut failed = None;
             for i in a..b {
-                let r = self.parsed.records[i];
-                if let Err(f) = self.mesh.refine(&r, &self.parsed.moves, s, validate) {
-                    // A refused record may have left a mesh its inverse cannot undo exactly
-                    // (the inverse assumes a valid mesh), so the level is rebuilt from the
-                    // base through the transitions already checked.
-                    let e = fault(i, f);
-                    self.rebuild(q)?;
-                    return Err(e);
+                let p = &self.parsed[c];
+                if let Err(f) = self.mesh.refine(&p.records[i], &p.moves, s, validate) {
+                    failed = Some(fault(i, f));
+                    break;
                 }
             }
-            if validate {
+            if record {
+                self.mesh.recording = false;
+                std::mem::swap(&mut self.mesh.journal, &mut self.replay[c].changes);
+            }
+            if let Some(e) = failed {
+                // A refused record may have left a mesh its inverse cannot undo exactly
+                // (the inverse assumes a valid mesh), so the level is rebuilt from the
+                // base through the transitions already checked.
+                self.replay[c].changes.truncate(start);
+                self.rebuild(q)?;
+                return Err(e);
+            }
+            if record {
+                let rp = &mut self.replay[c];
+                rp.ends.push(rp.changes.len() as u32);
                 self.validated[c] = t as u32 + 1;
+                if rp.ends.len() + 1 == self.parsed[c].transitions.len() {
+                    // every transition of the chunk is recorded: its records are not needed
+                    rp.changes.shrink_to_fit();
+                    rp.ends.shrink_to_fit();
+                    self.parsed[c] = Parsed::default();
+                    self.loaded[c] = false;
+                }
             }
         } else {
             for i in (a..b).rev() {
-                let r: Record = self.parsed.records[i];
-                self.mesh.coarsen(&r, &self.parsed.moves, s).map_err(|f| fault(i, f))?;
+                let p = &self.parsed[c];
+                self.mesh.coarsen(&p.records[i], &p.moves, s).map_err(|f| fault(i, f))?;
             }
         }
         Ok(())
