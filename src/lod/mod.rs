@@ -84,6 +84,8 @@ pub struct Lod {
     parsed: Vec<Parsed>,
     /// Per chunk, the recorded changes of its transitions checked so far.
     replay: Vec<Replay>,
+    /// Changes recorded in all chunks.
+    recorded: usize,
     /// Per chunk, whether `parsed` holds it.
     loaded: Vec<bool>,
     /// Per chunk, how many of its transitions have been applied (and checked) once.
@@ -174,6 +176,7 @@ impl Lod {
             parsed: (0..n).map(|_| Parsed::default()).collect(),
             loaded: vec![false; n],
             replay: (0..n).map(|_| Replay::default()).collect(),
+            recorded: 0,
             zbuf: Vec::new(),
             zstd: None,
         })
@@ -460,12 +463,19 @@ impl Lod {
             let validate = t as u32 >= self.validated[c];
             // record the transition when it is the next one of the chunk (always, as levels
             // are reached in order; otherwise it is checked again next time)
-            let record = validate && t == self.replay[c].ends.len();
+            let swapped = validate && t == self.replay[c].ends.len();
             let start = self.replay[c].changes.len();
-            if record {
+            if swapped {
                 std::mem::swap(&mut self.mesh.journal, &mut self.replay[c].changes);
                 self.mesh.recording = true;
             }
+            // The record of the whole file stays within a budget linear in the full mesh (a
+            // valid file needs a few changes per corner); a file past it (say, a hostile run
+            // of rotations around a vertex of high valence) keeps its remaining transitions
+            // unrecorded, checked and looked up on every pass instead.
+            let header = &self.header;
+            let budget = 16 * (4 * header.quads_full as usize + header.vertices_full as usize) + 4096;
+            let mut record = swapped;
             let mut failed = None;
             for i in a..b {
                 let p = &self.parsed[c];
@@ -473,8 +483,13 @@ impl Lod {
                     failed = Some(fault(i, f));
                     break;
                 }
+                if record && self.recorded + (self.mesh.journal.len() - start) > budget {
+                    record = false;
+                    self.mesh.recording = false;
+                    self.mesh.journal.truncate(start);
+                }
             }
-            if record {
+            if swapped {
                 self.mesh.recording = false;
                 std::mem::swap(&mut self.mesh.journal, &mut self.replay[c].changes);
             }
@@ -488,6 +503,7 @@ impl Lod {
             }
             if record {
                 let rp = &mut self.replay[c];
+                self.recorded += rp.changes.len() - start;
                 rp.ends.push(rp.changes.len() as u32);
                 self.validated[c] = t as u32 + 1;
                 if rp.ends.len() + 1 == self.parsed[c].transitions.len() {
