@@ -28,7 +28,7 @@ fn main() {
     let q = quadrangulate(&tri, &Options { augment_budget: budget }, None).expect("quadrangulate");
     let (wall, cpu) = (t.elapsed().as_secs_f64() * 1e3, (cpu_ns() - c) as f64 * 1e-6);
     println!(
-        "{} triangles: wall {wall:.1} ms, cpu {cpu:.1} ms ({:.2} M triangles per cpu second)\n{:?}",
+        "{} triangles: wall {wall:.1} ms, cpu {cpu:.1} ms ({:.2} M triangles per cpu second) {:?}",
         tri.triangle_count(),
         tri.triangle_count() as f64 / cpu / 1e3,
         q.report

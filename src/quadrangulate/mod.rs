@@ -51,8 +51,8 @@
 //! conversion is redone with unlimited augmenting paths, which find one. On an open surface
 //! with handles a stuck crawl first makes non-progressing "escape" moves; if those run out,
 //! the same redo is tried and [`QuadrangulateError::Stuck`] is returned only if it fails
-//! too. In 1.28 million conversions of coarse random tori (closed, and open patches of
-//! them, `examples/quadrangulate_stress.rs`) escapes were needed 24 times and the redo and
+//! too. In 1,276,812 conversions of coarse random tori (closed, and open patches of
+//! them, `examples/quadrangulate_stress.rs`) escapes were needed 30 times and the redo and
 //! the error never; `tests` keeps two of those meshes.
 //!
 //! # Quality and speed
