@@ -12,11 +12,16 @@ use quadlod::ValidMesh;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let path = args.first().cloned().unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes/bunny.obj").into());
+    let path = args
+        .first()
+        .cloned()
+        .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes/bunny.obj").into());
     let quads: usize = args.get(1).and_then(|x| x.parse().ok()).unwrap_or(3000);
     let poly = quadlod::io::read_mesh(&path).expect("read");
     let (m0, reference) = match quadlod::validate(&poly, &Default::default()).expect("validate").mesh {
-        ValidMesh::Tri(t) => (quadlod::quadrangulate::quadrangulate(&t, &Default::default(), None).expect("quadrangulate").mesh, Some(t)),
+        ValidMesh::Tri(t) => {
+            (quadlod::quadrangulate::quadrangulate(&t, &Default::default(), None).expect("quadrangulate").mesh, Some(t))
+        }
         ValidMesh::Quad(q) => (q, None),
     };
     let (t, c) = (std::time::Instant::now(), cpu_ns());

@@ -60,7 +60,11 @@ fn table_cloth() -> (TriMesh, QuadMesh) {
     let mut p = vec![DVec3::ZERO];
     let height = |r: f64| if r <= 0.5 { 0.0 } else { -3.0 * (r - 0.5) };
     for k in 1..=rings_in + rings_out {
-        let r = if k <= rings_in { 0.5 * k as f64 / rings_in as f64 } else { 0.5 + 0.5 * (k - rings_in) as f64 / rings_out as f64 };
+        let r = if k <= rings_in {
+            0.5 * k as f64 / rings_in as f64
+        } else {
+            0.5 + 0.5 * (k - rings_in) as f64 / rings_out as f64
+        };
         for s in 0..segs {
             // alternate rings are turned by half a step, so triangles stay well shaped
             let a = (s as f64 + 0.5 * (k % 2) as f64) / segs as f64 * std::f64::consts::TAU;
@@ -116,7 +120,8 @@ fn table_cloth_circle_still_reads_as_a_circle_at_40_quads() {
     }
     // without the crease the circle is lost
     let plain = simplify(&m0, Some(&tri), no_creases(), &Guides::default(), 40);
-    let on = plain.positions().iter().filter(|p| (p.truncate().length() - 0.5).abs() < 5e-3 && p.z.abs() < 5e-3).count();
+    let on =
+        plain.positions().iter().filter(|p| (p.truncate().length() - 0.5).abs() < 5e-3 && p.z.abs() < 5e-3).count();
     assert!(on < angles.len(), "{on} vs {}", angles.len());
 }
 
@@ -127,7 +132,11 @@ fn table_cloth_circle_still_reads_as_a_circle_at_40_quads() {
 fn a_user_line_across_a_grid_is_enforced_and_no_quad_straddles_it() {
     let m0 = common::grid(24, 24);
     let (a, b) = (DVec3::new(2.0, 2.0, 0.0), DVec3::new(22.0, 22.0, 0.0));
-    let line = FeatureLine { points: (0..=20).map(|i| a.lerp(b, i as f64 / 20.0)).collect(), closed: false, source: FeatureSource::User };
+    let line = FeatureLine {
+        points: (0..=20).map(|i| a.lerp(b, i as f64 / 20.0)).collect(),
+        closed: false,
+        source: FeatureSource::User,
+    };
     let guides = Guides { lines: vec![line.clone()], ..Guides::default() };
     let with = simplify(&m0, None, Options::default(), &guides, 80);
     let without = simplify(&m0, None, Options::default(), &Guides::default(), 80);
@@ -143,7 +152,11 @@ fn a_user_line_across_a_grid_is_enforced_and_no_quad_straddles_it() {
     let side = |p: DVec3| {
         let d = (p - a).truncate().perp_dot((b - a).truncate()) / (b - a).length();
         let t = (p - a).dot(b - a) / (b - a).length_squared();
-        if (0.0..=1.0).contains(&t) && d.abs() < 1e-6 { 0 } else { d.signum() as i32 }
+        if (0.0..=1.0).contains(&t) && d.abs() < 1e-6 {
+            0
+        } else {
+            d.signum() as i32
+        }
     };
     for f in 0..with.quad_count() as u32 {
         let s = with.face_positions(f).map(side);

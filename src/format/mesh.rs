@@ -589,7 +589,13 @@ impl LevelMesh {
         r
     }
 
-    fn split_fan_in(&self, s: &Split, fan: &Fan, cs: &mut Vec<u32>, val: u32) -> Result<(u32, u32, u32, u32), RecordFault> {
+    fn split_fan_in(
+        &self,
+        s: &Split,
+        fan: &Fan,
+        cs: &mut Vec<u32>,
+        val: u32,
+    ) -> Result<(u32, u32, u32, u32), RecordFault> {
         let k = s.k;
         if val as usize > MAX_VALENCE {
             return Err(RecordFault::Valence { vertex: k, valence: val, limit: MAX_VALENCE as u32 });

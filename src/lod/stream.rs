@@ -137,7 +137,9 @@ impl LodStream {
                 }
                 Ok(lod)
             }
-            _ => Err(DecodeError { offset: len, kind: DecodeErrorKind::Truncated { what: "file", needed: 1, left: 0 } }),
+            _ => {
+                Err(DecodeError { offset: len, kind: DecodeErrorKind::Truncated { what: "file", needed: 1, left: 0 } })
+            }
         }
     }
 }

@@ -82,10 +82,7 @@ struct SegmentGrid {
 }
 
 fn point_segment_distance(p: DVec3, a: DVec3, b: DVec3) -> f64 {
-    let d = b - a;
-    let l2 = d.length_squared();
-    let t = if l2 > 0.0 { ((p - a).dot(d) / l2).clamp(0.0, 1.0) } else { 0.0 };
-    p.distance(a + d * t)
+    p.distance(crate::surface::triangle::closest_on_segment(p, a, b).0)
 }
 
 impl SegmentGrid {
@@ -148,12 +145,12 @@ impl SegmentGrid {
             for z in (c[2] - r).max(0)..=(c[2] + r).min(self.dims[2] - 1) {
                 for y in (c[1] - r).max(0)..=(c[1] + r).min(self.dims[1] - 1) {
                     let on_shell_zy = (z - c[2]).abs() == r || (y - c[1]).abs() == r;
-                    let xs: Vec<i64> = if on_shell_zy {
-                        ((c[0] - r).max(0)..=(c[0] + r).min(self.dims[0] - 1)).collect()
-                    } else {
-                        [c[0] - r, c[0] + r].into_iter().filter(|&x| x >= 0 && x < self.dims[0]).collect()
-                    };
-                    for x in xs {
+                    // off the shell in z and y, only the two ends of the row are new cells
+                    let step = if on_shell_zy || r == 0 { 1 } else { 2 * r as usize };
+                    for x in (c[0] - r..=c[0] + r).step_by(step) {
+                        if x < 0 || x >= self.dims[0] {
+                            continue;
+                        }
                         let id = ((z * self.dims[1] + y) * self.dims[0] + x) as usize;
                         for &s in &self.items[self.start[id] as usize..self.start[id + 1] as usize] {
                             let (a, b) = self.segs[s as usize];
@@ -335,20 +332,7 @@ mod tests {
     use super::*;
 
     fn grid(n: u32) -> PolyMesh {
-        let mut p = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                p.push(DVec3::new(i as f64, j as f64, 0.0));
-            }
-        }
-        let mut f = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                let a = j * (n + 1) + i;
-                f.push(vec![a, a + 1, a + n + 2, a + n + 1]);
-            }
-        }
-        PolyMesh::from_faces(p, &f)
+        crate::simplify::doc_grid(n).to_poly()
     }
 
     #[test]

@@ -120,7 +120,6 @@ impl Image {
     }
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -102,7 +102,9 @@ impl Simplifier {
         if self.ref_lambda.is_some() {
             return (self.relaxed_with_density(v), 0.0);
         }
+        // the radius is only known once the fan has been walked to its end
         let mut safe = 0.0;
+        let mut closed = false;
         let mut prev_ab: Option<(DVec3, DVec3)> = None;
         let mut a0 = DVec3::ZERO;
         let rest_e = self.mu;
@@ -140,16 +142,18 @@ impl Simplifier {
                 f += spring(x, p, rest_e) * 2.0 + spring(x, u0, rest_e);
                 n += 3;
                 safe = f64::min(safe, flip_safe_sq(x, u, w, p));
+                closed = true;
                 break;
             }
             if t == first {
                 safe = f64::min(safe, flip_safe_sq(x, u, w, a0));
+                closed = true;
                 break;
             }
-            if t == INVALID || prev_ab.is_none() {
-                safe = 0.0;
-            }
             h = t;
+        }
+        if !closed {
+            safe = 0.0;
         }
         if n == 0 {
             return (x, 0.0);

@@ -28,7 +28,7 @@
 //! ```
 
 mod bvh;
-mod triangle;
+pub(crate) mod triangle;
 
 pub use bvh::{Hit, TriangleBvh};
 pub use triangle::closest_point_on_triangle;

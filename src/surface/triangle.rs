@@ -95,7 +95,7 @@ fn ratio(num: f64, den: f64) -> f64 {
 
 /// Closest point on segment `p0 p1`: `(point, t)` with `point = p0 + t (p1 - p0)`.
 #[inline]
-fn closest_on_segment(p: DVec3, p0: DVec3, p1: DVec3) -> (DVec3, f64) {
+pub(crate) fn closest_on_segment(p: DVec3, p0: DVec3, p1: DVec3) -> (DVec3, f64) {
     let d = p1 - p0;
     let t = ratio(d.dot(p - p0), d.length_squared());
     (p0 + d * t, t)

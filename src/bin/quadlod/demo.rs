@@ -5,8 +5,8 @@
 
 use crate::progress::Ctx;
 use anyhow::Context;
-use quadlod::io::{self, Format};
 use quadlod::format::{bake_to_file, BakeOptions};
+use quadlod::io::{self, Format};
 use quadlod::lod::Lod;
 use std::path::PathBuf;
 
@@ -40,7 +40,11 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let poly = io::read_mesh_bytes(SPOT, Format::Ply, "spot.ply (embedded)")?;
     let checked = quadlod::validate(&poly, &quadlod::RepairOptions::default())?;
     let quadlod::ValidMesh::Quad(m0) = checked.mesh else { anyhow::bail!("embedded mesh is not a quad mesh") };
-    println!("quadlod demo: Spot (Keenan Crane, public domain), {} quads, {} vertices", m0.quad_count(), m0.vertex_count());
+    println!(
+        "quadlod demo: Spot (Keenan Crane, public domain), {} quads, {} vertices",
+        m0.quad_count(),
+        m0.vertex_count()
+    );
     let qlod = args.out.join("spot.qlod");
     let bar = ctx.bar(1, "baking");
     let mut on_progress = |p: quadlod::simplify::Progress| {
@@ -69,10 +73,14 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let mut levels = Vec::new();
     for n in counts {
         lod.set_quad_count(n)?;
-        levels.push((if n == lod.full_quads() { "spot".to_string() } else { format!("spot {n}") }, lod.to_quad_mesh()?));
+        levels
+            .push((if n == lod.full_quads() { "spot".to_string() } else { format!("spot {n}") }, lod.to_quad_mesh()?));
     }
     let reference = m0.to_poly();
-    println!("{:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>11} {:>11}", "quads", "val max", "reg %", "h min", "h max", "h std", "dist mean", "dist max");
+    println!(
+        "{:>7} {:>8} {:>7} {:>7} {:>7} {:>7} {:>11} {:>11}",
+        "quads", "val max", "reg %", "h min", "h max", "h std", "dist mean", "dist max"
+    );
     for (name, m) in &levels {
         let poly = m.to_poly();
         let st = quadlod::metrics::stats(&poly, Some(&reference), &Default::default(), None)?;
@@ -92,8 +100,11 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         let path = args.out.join(format!("{}.obj", name.replace(' ', "_")));
         io::write_mesh(&path, &poly, &Default::default())?;
     }
-    let polys: Vec<(String, quadlod::PolyMesh)> =
-        levels.iter().filter(|(_, m)| m.quad_count() >= 10).map(|(_, m)| (format!("{} quads", m.quad_count()), m.to_poly())).collect();
+    let polys: Vec<(String, quadlod::PolyMesh)> = levels
+        .iter()
+        .filter(|(_, m)| m.quad_count() >= 10)
+        .map(|(_, m)| (format!("{} quads", m.quad_count()), m.to_poly()))
+        .collect();
     let sheet: Vec<(String, &quadlod::PolyMesh)> = polys.iter().map(|(n, p)| (n.clone(), p)).collect();
     let opts = quadlod::render::RenderOptions {
         width: 480,

@@ -27,3 +27,22 @@ impl Ctx {
         pb
     }
 }
+
+/// A progress callback for the simplifier that shows its phase and progress on `bar`.
+pub fn simplify_phases(bar: &ProgressBar) -> impl FnMut(quadlod::simplify::Progress) + '_ {
+    use quadlod::simplify::Phase;
+    let mut phase = None;
+    move |p| {
+        if phase != Some(p.phase) {
+            phase = Some(p.phase);
+            bar.set_message(match p.phase {
+                Phase::InitialSmoothing => "smoothing",
+                Phase::Simplifying => "simplifying",
+                Phase::FinalSmoothing => "final smoothing",
+            });
+            bar.set_position(0);
+        }
+        bar.set_length(p.total.max(1));
+        bar.set_position(p.done);
+    }
+}

@@ -7,7 +7,6 @@ use anyhow::{bail, Context};
 use quadlod::format::{bake_to_file, BakeOptions};
 use quadlod::io::{self, WriteOptions};
 use quadlod::lod::Lod;
-use quadlod::simplify::Phase;
 use quadlod::RepairOptions;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -88,20 +87,7 @@ pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
     };
     let t0 = Instant::now();
     let bar = ctx.bar(1, "smoothing");
-    let mut phase = None;
-    let mut on_progress = |p: quadlod::simplify::Progress| {
-        if phase != Some(p.phase) {
-            phase = Some(p.phase);
-            bar.set_message(match p.phase {
-                Phase::InitialSmoothing => "smoothing",
-                Phase::Simplifying => "simplifying",
-                Phase::FinalSmoothing => "final smoothing",
-            });
-            bar.set_position(0);
-        }
-        bar.set_length(p.total.max(1));
-        bar.set_position(p.done);
-    };
+    let mut on_progress = crate::progress::simplify_phases(&bar);
     let r = bake_to_file(&args.output, &loaded.quads, loaded.reference.as_ref(), &opts, Some(&mut on_progress))
         .with_context(|| format!("{}: cannot bake", args.input.display()))?;
     bar.finish_and_clear();

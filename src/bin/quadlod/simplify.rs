@@ -7,7 +7,7 @@ use crate::progress::Ctx;
 use anyhow::{bail, Context};
 use quadlod::io::{self, WriteOptions};
 use quadlod::oplog::NullSink;
-use quadlod::simplify::{Options, Phase, Simplifier, Target};
+use quadlod::simplify::{Options, Simplifier, Target};
 use quadlod::RepairOptions;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -86,20 +86,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let mut s = Simplifier::with_guides(m0, loaded.reference.as_ref(), opts, &guides)
         .with_context(|| format!("{}: cannot simplify", args.input.display()))?;
     let bar = ctx.bar(1, "smoothing");
-    let mut phase = None;
-    let mut on_progress = |p: quadlod::simplify::Progress| {
-        if phase != Some(p.phase) {
-            phase = Some(p.phase);
-            bar.set_message(match p.phase {
-                Phase::InitialSmoothing => "smoothing",
-                Phase::Simplifying => "simplifying",
-                Phase::FinalSmoothing => "final smoothing",
-            });
-            bar.set_position(0);
-        }
-        bar.set_length(p.total.max(1));
-        bar.set_position(p.done);
-    };
+    let mut on_progress = crate::progress::simplify_phases(&bar);
     let report = s.run(target, &mut NullSink, Some(&mut on_progress));
     bar.finish_and_clear();
     let elapsed = t0.elapsed();

@@ -144,7 +144,10 @@ fn fidelity(args: &StatsArgs, mesh: &quadlod::PolyMesh, orig: Option<&quadlod::P
     if !(args.feature_tol > 0.0 && args.feature_tol.is_finite()) {
         anyhow::bail!("--feature-tol must be a positive number, got {}", args.feature_tol);
     }
-    let (lo, hi) = orig.positions.iter().fold((glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
+    let (lo, hi) = orig
+        .positions
+        .iter()
+        .fold((glam::DVec3::INFINITY, glam::DVec3::NEG_INFINITY), |(l, h), p| (l.min(*p), h.max(*p)));
     let diag = if orig.positions.is_empty() { 1.0 } else { lo.distance(hi) };
     if let Some(angle) = args.crease_angle {
         if !(0.0..=180.0).contains(&angle) {
@@ -154,7 +157,8 @@ fn fidelity(args: &StatsArgs, mesh: &quadlod::PolyMesh, orig: Option<&quadlod::P
     }
     if let Some(path) = &args.features {
         let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-        let lines = quadlod::features::parse_polylines(&text, &orig.positions).with_context(|| format!("{}", path.display()))?;
+        let lines = quadlod::features::parse_polylines(&text, &orig.positions)
+            .with_context(|| format!("{}", path.display()))?;
         let mut segs = Vec::new();
         for l in &lines {
             segs.extend(l.points.windows(2).map(|w| (w[0], w[1])));
@@ -166,10 +170,8 @@ fn fidelity(args: &StatsArgs, mesh: &quadlod::PolyMesh, orig: Option<&quadlod::P
     }
     if let Some(src) = &args.sizing {
         let lambda = crate::guides::read_sizing(src, orig, reference)?;
-        let tris: Vec<[u32; 3]> = orig
-            .faces()
-            .flat_map(|f| (1..f.len().saturating_sub(1)).map(move |k| [f[0], f[k], f[k + 1]]))
-            .collect();
+        let tris: Vec<[u32; 3]> =
+            orig.faces().flat_map(|f| (1..f.len().saturating_sub(1)).map(move |k| [f[0], f[k], f[k + 1]])).collect();
         f.density = Some(
             density_fidelity(mesh, &orig.positions, &tris, &lambda)
                 .map_err(|e| anyhow::anyhow!("{}: density fidelity: {e}", reference.display()))?,

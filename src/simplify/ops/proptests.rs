@@ -55,8 +55,9 @@ fn mesh(kind: u8, n: u32) -> QuadMesh {
                 }
             }
             let id = |i: u32, j: u32| j * w + i % w;
-            let f: Vec<[u32; 4]> =
-                (0..h).flat_map(|j| (0..w).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)])).collect();
+            let f: Vec<[u32; 4]> = (0..h)
+                .flat_map(|j| (0..w).map(move |i| [id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]))
+                .collect();
             QuadMesh::from_faces(p, &f).unwrap()
         }
     }
