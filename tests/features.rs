@@ -167,6 +167,30 @@ fn a_user_line_across_a_grid_is_enforced_and_no_quad_straddles_it() {
     }
 }
 
+/// A user line of 3 grid edges: enforced while the mesh is fine (its ends stay as corners),
+/// released once the edges are longer than half the line (`feature_min_length_rel_mu` 2), so
+/// at a coarse level its ends are free to go; with 0 it is kept to the end.
+#[test]
+fn a_short_line_is_released_once_the_mesh_is_coarser_than_it() {
+    let m0 = common::grid(24, 24);
+    let (a, b) = (DVec3::new(10.0, 12.0, 0.0), DVec3::new(13.0, 12.0, 0.0));
+    let line = FeatureLine {
+        points: (0..=3).map(|i| a.lerp(b, i as f64 / 3.0)).collect(),
+        closed: false,
+        source: FeatureSource::User,
+    };
+    let guides = Guides { lines: vec![line], ..Guides::default() };
+    let keep = Options { feature_min_length_rel_mu: 0.0, ..Options::default() };
+    // fine: mu ~ 1.3 < 3 / 2, the line is still enforced
+    let fine = simplify(&m0, None, Options::default(), &guides, 340);
+    assert!(fine.positions().contains(&a) && fine.positions().contains(&b));
+    // coarse: mu ~ 4.8, released; kept when retirement is off
+    let coarse = simplify(&m0, None, Options::default(), &guides, 25);
+    assert!(!(coarse.positions().contains(&a) && coarse.positions().contains(&b)));
+    let kept = simplify(&m0, None, keep, &guides, 25);
+    assert!(kept.positions().contains(&a) && kept.positions().contains(&b));
+}
+
 #[test]
 fn a_density_map_asking_for_2x_finer_edges_on_half_a_sphere_gets_about_2() {
     let m0 = common::cube(16, true);

@@ -68,6 +68,9 @@ pub struct Simplifier {
     pub(crate) started: bool,
     pub(crate) since_area: usize,
     pub(crate) debug_checks: bool,
+    /// Distance within which a vertex is at a corner or on a line (a tiny fraction of the
+    /// bounding box diagonal).
+    pub(crate) pin_tol: f64,
     /// `lambda` (density, Sec. 4.1) at each working vertex; all 1 without a density map.
     pub(crate) lam: Vec<f64>,
     /// `lambda` at each reference vertex, when a density map is given.
@@ -226,6 +229,7 @@ impl Simplifier {
         self.area = a;
         self.since_area = 0;
         self.update_mu();
+        self.retire_features();
     }
 
     /// `mu = sqrt(Area(M_i) / |M_i|)` (Eq. 2), with the area refreshed every 5% of quads
@@ -268,6 +272,12 @@ impl Simplifier {
     pub(crate) fn mark_moved(&mut self, v: u32, dist: f64) {
         let big = if dist > ROTATION_MOVE_REL_MU * self.mu { BIG_MOVE } else { 0 };
         self.mark_vertex(v, MOVED | big);
+    }
+
+    /// Marks `v` as topologically changed: the collapses and rotations around it are
+    /// evaluated again.
+    pub(crate) fn mark_topology(&mut self, v: u32) {
+        self.mark_vertex(v, TOPO);
     }
 
     fn mark_vertex(&mut self, v: u32, kind: u8) {

@@ -91,6 +91,44 @@ impl Simplifier {
 }
 
 impl Simplifier {
+    /// Retires the feature lines now shorter than `feature_min_length_rel_mu * mu`
+    /// ([`Curves::retire_shorter_than`](super::reference::Curves::retire_shorter_than)):
+    /// their vertices become free (or move to a live line through them), the corners only
+    /// they made are released, and the collapses around those vertices are queued again.
+    pub(crate) fn retire_features(&mut self) {
+        if !self.curves.has_attractors()
+            || !self.curves.retire_shorter_than(self.opts.feature_min_length_rel_mu * self.mu)
+        {
+            return;
+        }
+        let tol = self.pin_tol;
+        for v in 0..self.m.vertex_slots() as u32 {
+            if !self.m.vertex_alive(v) {
+                continue;
+            }
+            let p = self.m.pos[v as usize];
+            let now = match self.cons[v as usize] {
+                Constraint::Curve(s) if !self.curves.live(self.curves.curve_of[s as usize]) => {
+                    match self.curves.live_segment_near(p, tol) {
+                        Some((_, s)) => Constraint::Curve(s),
+                        None => Constraint::Free(self.reference.nearest(p).1),
+                    }
+                }
+                Constraint::Pinned => match self.curves.corner_index_near(p, tol) {
+                    Some(c) if !self.curves.corner_alive(c) => match self.curves.live_segment_near(p, tol) {
+                        Some((_, s)) => Constraint::Curve(s),
+                        None => Constraint::Free(self.reference.nearest(p).1),
+                    },
+                    _ => continue,
+                },
+                _ => continue,
+            };
+            self.cons[v as usize] = now;
+            self.update_lambda(v);
+            self.mark_topology(v);
+        }
+    }
+
     /// True if the edge `a`-`b` runs along a feature line: both ends are on one line (a
     /// pinned corner counts as on every line) and the edge's midpoint is on it too. Rotations
     /// never remove such an edge (that would tear the feature the mesh already follows):

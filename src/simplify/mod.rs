@@ -90,6 +90,10 @@ pub struct Options {
     /// Feature lines attract free vertices within this many (local) edge lengths; the pull
     /// is 1 on the line and falls linearly to 0 there (the paper's `k`). Default 0.75.
     pub feature_radius: f64,
+    /// A feature line shorter than this many current edge lengths `mu` is retired: no
+    /// longer enforced, and its corners released, as the mesh coarsens past what it can
+    /// follow. 0 keeps every line. Default 2.
+    pub feature_min_length_rel_mu: f64,
 }
 
 impl Default for Options {
@@ -109,6 +113,7 @@ impl Default for Options {
             crease_angle_deg: Some(60.0),
             min_crease_length_rel: 20.0,
             feature_radius: 0.75,
+            feature_min_length_rel_mu: 2.0,
         }
     }
 }

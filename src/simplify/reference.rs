@@ -36,6 +36,14 @@ pub(crate) struct Curves {
     pub attracts: Vec<bool>,
     /// `lambda` at both ends of each segment (1 without a density map).
     pub seg_lambda: Vec<[f64; 2]>,
+    /// Length of each polyline.
+    pub line_len: Vec<f64>,
+    /// Feature lines no longer enforced: shorter than the mesh can follow at its current
+    /// edge length (see [`Curves::retire_shorter_than`]). Borders never retire.
+    pub retired: Vec<bool>,
+    /// Why each corner is one: `(line, shared)`, a turn or open end of `line` (`false`) or a
+    /// point where `line` meets other lines (`true`).
+    corner_why: Vec<Vec<(u32, bool)>>,
     bvh: Option<TriangleBvh>,
     /// Index over the attracting segments only, and their segment ids.
     attract_bvh: Option<(TriangleBvh, Vec<u32>)>,
@@ -48,6 +56,8 @@ impl Curves {
         let mut c = Curves::default();
         let cos_max = corner_deg.to_radians().cos();
         let closed: Vec<bool> = lines.iter().map(|l| l.closed).collect();
+        let key = |p: DVec3| p.to_array().map(f64::to_bits);
+        let mut why: Vec<([u64; 3], u32, bool)> = Vec::new();
         for (i, line) in lines.iter().enumerate() {
             c.attracts.push(line.source != FeatureSource::Border);
             let pl = &line.points;
@@ -76,34 +86,99 @@ impl Curves {
                 c.link.push([prev, next]);
                 c.curve_of.push(i as u32);
             }
-            c.corners.extend(corner_points(pl, closed[i], cos_max));
+            why.extend(corner_points(pl, closed[i], cos_max).into_iter().map(|p| (key(p), i as u32, false)));
         }
+        c.line_len = lines.iter().map(FeatureLine::length).collect();
+        c.retired = vec![false; lines.len()];
         // where two lines share a point (a crease meeting a border or another crease)
-        let mut shared: std::collections::BTreeMap<[u64; 3], usize> = std::collections::BTreeMap::new();
-        for line in lines.iter().filter(|l| l.points.len() >= 2) {
-            let mut pts: Vec<[u64; 3]> = line.points.iter().map(|p| p.to_array().map(f64::to_bits)).collect();
+        let mut on: Vec<([u64; 3], u32)> = Vec::new();
+        for (i, line) in lines.iter().enumerate().filter(|(_, l)| l.points.len() >= 2) {
+            let mut pts: Vec<[u64; 3]> = line.points.iter().map(|&p| key(p)).collect();
             pts.sort_unstable();
             pts.dedup();
-            for k in pts {
-                *shared.entry(k).or_default() += 1;
-            }
+            on.extend(pts.into_iter().map(|k| (k, i as u32)));
         }
-        c.corners.extend(shared.iter().filter(|(_, &n)| n > 1).map(|(k, _)| DVec3::from_array(k.map(f64::from_bits))));
-        c.corners.sort_by(|a, b| a.to_array().partial_cmp(&b.to_array()).unwrap_or(std::cmp::Ordering::Equal));
-        c.corners.dedup();
+        on.sort_unstable();
+        for run in on.chunk_by(|a, b| a.0 == b.0).filter(|r| r.len() > 1) {
+            why.extend(run.iter().map(|&(k, l)| (k, l, true)));
+        }
+        // one corner per point (ordered by coordinates), with all its reasons
+        let coords = |k: &[u64; 3]| k.map(f64::from_bits);
+        why.sort_by(|a, b| {
+            coords(&a.0)
+                .partial_cmp(&coords(&b.0))
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then((a.1, a.2).cmp(&(b.1, b.2)))
+        });
+        why.dedup();
+        for run in why.chunk_by(|a, b| a.0 == b.0) {
+            c.corners.push(DVec3::from_array(coords(&run[0].0)));
+            c.corner_why.push(run.iter().map(|&(_, l, sh)| (l, sh)).collect());
+        }
         c.seg_lambda = vec![[1.0; 2]; c.seg.len()];
         if !c.seg.is_empty() {
             let pos: Vec<DVec3> = c.seg.iter().flat_map(|s| [s[0], s[1]]).collect();
             let tris: Vec<[u32; 3]> = (0..c.seg.len() as u32).map(|s| [2 * s, 2 * s + 1, 2 * s + 1]).collect();
             c.bvh = TriangleBvh::new(&pos, &tris).ok();
-            let ids: Vec<u32> =
-                (0..c.seg.len() as u32).filter(|&s| c.attracts[c.curve_of[s as usize] as usize]).collect();
-            let at: Vec<[u32; 3]> = ids.iter().map(|&s| [2 * s, 2 * s + 1, 2 * s + 1]).collect();
-            if !at.is_empty() {
-                c.attract_bvh = TriangleBvh::new(&pos, &at).ok().map(|b| (b, ids));
-            }
+            c.index_attractors();
         }
         c
+    }
+
+    /// (Re)builds the index over the segments of the attracting lines.
+    fn index_attractors(&mut self) {
+        let ids: Vec<u32> =
+            (0..self.seg.len() as u32).filter(|&s| self.attracts[self.curve_of[s as usize] as usize]).collect();
+        let pos: Vec<DVec3> = ids.iter().flat_map(|&s| self.seg[s as usize]).collect();
+        let at: Vec<[u32; 3]> = (0..ids.len() as u32).map(|i| [2 * i, 2 * i + 1, 2 * i + 1]).collect();
+        self.attract_bvh = if at.is_empty() { None } else { TriangleBvh::new(&pos, &at).ok().map(|b| (b, ids)) };
+    }
+
+    /// Retires the feature lines shorter than `min_len`: they stop attracting vertices, and
+    /// their corners stop being corners unless another live line still makes them one. A
+    /// line that short is below what the mesh can follow at its edge length: enforcing it
+    /// would pin short edges and block collapses for no visible gain. Returns whether any
+    /// line retired.
+    pub fn retire_shorter_than(&mut self, min_len: f64) -> bool {
+        let mut any = false;
+        for l in 0..self.line_len.len() {
+            if self.attracts[l] && !self.retired[l] && self.line_len[l] < min_len {
+                self.retired[l] = true;
+                self.attracts[l] = false;
+                any = true;
+            }
+        }
+        if any {
+            self.index_attractors();
+        }
+        any
+    }
+
+    /// True if `line` is a border or a feature line that is still enforced.
+    pub fn live(&self, line: u32) -> bool {
+        !self.retired[line as usize]
+    }
+
+    /// Whether corner `c` is still a corner: a turn or end of a live line, or a point where
+    /// two live lines meet.
+    pub fn corner_alive(&self, c: usize) -> bool {
+        let why = &self.corner_why[c];
+        why.iter().any(|&(l, sh)| !sh && self.live(l)) || why.iter().filter(|&&(l, sh)| sh && self.live(l)).count() >= 2
+    }
+
+    /// Index of the corner nearest to `p` within `tol`, if any.
+    pub fn corner_index_near(&self, p: DVec3, tol: f64) -> Option<usize> {
+        (0..self.corners.len())
+            .filter(|&c| self.corners[c].distance_squared(p) <= tol * tol)
+            .min_by(|&a, &b| self.corners[a].distance_squared(p).total_cmp(&self.corners[b].distance_squared(p)))
+    }
+
+    /// A segment of a live line within `tol` of `p` (the lowest id), if any.
+    pub fn live_segment_near(&self, p: DVec3, tol: f64) -> Option<(DVec3, u32)> {
+        (0..self.seg.len() as u32).filter(|&s| self.live(self.curve_of[s as usize])).find_map(|s| {
+            let (q, _) = self.on_segment(p, s);
+            (q.distance(p) <= tol).then_some((q, s))
+        })
     }
 
     /// True if some curve attracts free vertices.
@@ -387,6 +462,39 @@ impl ReferenceSurface {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn retiring_a_line_releases_only_the_corners_it_alone_made() {
+        let line = |pts: &[[f64; 3]], source| FeatureLine {
+            points: pts.iter().map(|&p| DVec3::from_array(p)).collect(),
+            closed: false,
+            source,
+        };
+        // a long crease with a right-angle turn, a short spur meeting it at its middle, and a
+        // border the spur ends on
+        let long = line(&[[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 4.0, 0.0]], FeatureSource::Crease);
+        let spur = line(&[[2.0, 0.0, 0.0], [2.0, 1.0, 0.0]], FeatureSource::Crease);
+        let border = line(&[[0.0, 1.0, 0.0], [2.0, 1.0, 0.0], [3.0, 1.0, 0.0]], FeatureSource::Border);
+        let mut c = Curves::new(&[long, spur, border], 50.0);
+        let alive =
+            |c: &Curves, p: [f64; 3]| c.corner_index_near(DVec3::from_array(p), 1e-9).map(|i| c.corner_alive(i));
+        assert_eq!(alive(&c, [2.0, 0.0, 0.0]), Some(true)); // spur meets the long line
+        assert_eq!(alive(&c, [2.0, 1.0, 0.0]), Some(true)); // spur meets the border
+        assert_eq!(alive(&c, [1.0, 0.0, 0.0]), None);
+        assert!(!c.retire_shorter_than(1.0)); // nothing shorter than 1
+        assert!(c.retire_shorter_than(1.5)); // the spur (length 1); borders never retire
+        assert!(c.live(0) && !c.live(1) && c.live(2));
+        assert_eq!(alive(&c, [2.0, 0.0, 0.0]), Some(false)); // only the long line is left there
+        assert_eq!(alive(&c, [2.0, 1.0, 0.0]), Some(false)); // inside the border now
+        assert_eq!(alive(&c, [4.0, 0.0, 0.0]), Some(true)); // the long line's turn
+        assert_eq!(alive(&c, [0.0, 0.0, 0.0]), Some(true)); // its end
+        assert_eq!(alive(&c, [0.0, 1.0, 0.0]), Some(true)); // the border's end
+                                                            // points on the spur now belong to no live line; those on the border still do
+        assert!(c.live_segment_near(DVec3::new(2.0, 0.5, 0.0), 1e-9).is_none());
+        assert!(c.live_segment_near(DVec3::new(2.5, 1.0, 0.0), 1e-9).is_some());
+        assert!(c.retire_shorter_than(100.0));
+        assert!(!c.has_attractors());
+    }
 
     fn sphere(n: u32) -> TriMesh {
         // UV sphere: n rings x 2n segments

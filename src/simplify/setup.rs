@@ -156,6 +156,7 @@ impl Simplifier {
             started: false,
             since_area: 0,
             debug_checks: false,
+            pin_tol: on,
             lam,
             ref_lambda,
             moved_from: Vec::new(),

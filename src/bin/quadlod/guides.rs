@@ -37,6 +37,10 @@ pub struct GuideArgs {
     /// Feature lines attract vertices within this many local edge lengths (the paper's k).
     #[arg(long, value_name = "K", default_value_t = Options::default().feature_radius)]
     pub feature_radius: f64,
+    /// Feature lines (between corners) shorter than L current edge lengths are released as
+    /// the mesh coarsens past them, so they no longer pin short edges; 0 keeps every line.
+    #[arg(long, value_name = "L", default_value_t = Options::default().feature_min_length_rel_mu)]
+    pub feature_min_length: f64,
 }
 
 impl GuideArgs {
@@ -47,6 +51,10 @@ impl GuideArgs {
     pub fn resolve(&self, input: &Path, loaded: &LoadedQuads, opts: &mut Options) -> anyhow::Result<Guides> {
         opts.crease_angle_deg = if self.no_creases { None } else { Some(self.crease_angle) };
         opts.feature_radius = self.feature_radius;
+        if !(self.feature_min_length >= 0.0 && self.feature_min_length.is_finite()) {
+            bail!("--feature-min-length must be a non-negative number, got {}", self.feature_min_length);
+        }
+        opts.feature_min_length_rel_mu = self.feature_min_length;
         let mut guides = Guides::default();
         let raw = &loaded.input;
         if let Some(path) = &self.features {
