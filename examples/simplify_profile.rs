@@ -4,7 +4,7 @@
 //! bunny to 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
 //! `valgrind --tool=callgrind` it shows where the simplifier spends its instructions.
 //! Environment variables `QUADLOD_SPREAD`, `QUADLOD_LOCAL_ITERATIONS` and
-//! `QUADLOD_GLOBAL_ITERATIONS` override those options (for tuning); `--stats` also prints
+//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning); `--stats` also prints
 //! the Table 1 metrics of the result.
 use quadlod::oplog::NullSink;
 use quadlod::simplify::{Options, Simplifier, Target};
@@ -35,6 +35,9 @@ fn main() {
     }
     if let Some(x) = env("QUADLOD_GLOBAL_ITERATIONS") {
         opts.global_iterations = x as usize;
+    }
+    if let Some(x) = env("QUADLOD_COLLAPSES_PER_SMOOTHING") {
+        opts.collapses_per_smoothing = x as usize;
     }
     let mut s = Simplifier::new(&m0, reference.as_ref(), opts).expect("simplifier");
     let setup = (cpu_ns() - c) as f64 * 1e-6;

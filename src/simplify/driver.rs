@@ -71,6 +71,9 @@ pub struct Simplifier {
     /// Distance within which a vertex is at a corner or on a line (a tiny fraction of the
     /// bounding box diagonal).
     pub(crate) pin_tol: f64,
+    /// Corners released by [`Self::retire_features`], whose doublets (kept while they were
+    /// pinned) go at the next [`Self::clean_released`].
+    pub(crate) released: Vec<u32>,
     /// `lambda` (density, Sec. 4.1) at each working vertex; all 1 without a density map.
     pub(crate) lam: Vec<f64>,
     /// `lambda` at each reference vertex, when a density map is given.
@@ -189,6 +192,7 @@ impl Simplifier {
                 break;
             }
             self.update_mu();
+            self.clean_released(sink);
             let seeds = std::mem::take(&mut self.touched);
             self.smooth_local(&seeds, sink);
             self.touched = seeds;
@@ -204,6 +208,7 @@ impl Simplifier {
         }
         if self.opts.final_smoothing {
             self.update_area();
+            self.clean_released(sink);
             let mut cb = |d, t| {
                 if let Some(p) = progress.as_deref_mut() {
                     p(Progress { phase: Phase::FinalSmoothing, done: d, total: t });
@@ -714,7 +719,9 @@ impl Simplifier {
             let p = self.relaxed_tangent(w);
             let saved = self.cons[w as usize];
             let q = self.constrain(w, p);
-            if self.m.would_flip(&[w], q, INVALID) {
+            let old = self.m.pos[w as usize];
+            let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
+            if squeezed || self.m.would_flip(&[w], q, INVALID) {
                 self.cons[w as usize] = saved;
                 break;
             }
@@ -743,6 +750,16 @@ impl Simplifier {
                 sink.record(&Record::Collapse(rec));
             }
         }
+    }
+
+    /// Removes the doublets at corners that [`Self::retire_features`] released.
+    fn clean_released(&mut self, sink: &mut dyn OpSink) {
+        for v in std::mem::take(&mut self.released) {
+            if !self.opts.keep_doublets && self.m.vertex_alive(v) {
+                self.remove_doublets_near(v, sink);
+            }
+        }
+        self.checkpoint(self.opts.keep_doublets, "removing the doublets of released corners");
     }
 
     /// Removes doublets among the corners of the quads around `w` (an edge collapse's

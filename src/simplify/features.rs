@@ -123,6 +123,9 @@ impl Simplifier {
                 },
                 _ => continue,
             };
+            if self.cons[v as usize] == Constraint::Pinned {
+                self.released.push(v);
+            }
             self.cons[v as usize] = now;
             self.update_lambda(v);
             self.mark_topology(v);

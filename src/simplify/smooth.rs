@@ -15,6 +15,10 @@ use crate::mesh::INVALID;
 use crate::oplog::{Move, OpSink, Record};
 use glam::DVec3;
 
+/// A curve vertex does not slide closer to a neighbour than this fraction of `mu`
+/// (see [`Simplifier::squeezes_an_edge`]).
+const MIN_EDGE_REL_MU: f64 = 0.05;
+
 /// What a vertex is held to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Constraint {
@@ -206,6 +210,20 @@ impl Simplifier {
         (p, safe)
     }
 
+    /// True if moving curve vertex `v` from `old` to `q` brings it closer to a neighbour
+    /// that is already nearer than [`MIN_EDGE_REL_MU`] of `mu`. Springs push neighbours
+    /// apart, but sliding along a short curve (a small hole's border, or a line ending at a
+    /// corner) can still bring two vertices together: the spring between coincident points
+    /// has no direction, so nothing would part them again.
+    pub(crate) fn squeezes_an_edge(&self, v: u32, old: DVec3, q: DVec3) -> bool {
+        let min = MIN_EDGE_REL_MU * self.mu;
+        self.m.outgoing(v).any(|h| {
+            let u = self.m.pos[self.m.dest(h) as usize];
+            let w = self.m.pos[self.m.origin(prev(h)) as usize];
+            [u, w].iter().any(|&p| p.distance(q) < min && p.distance(q) < p.distance(old))
+        })
+    }
+
     /// One smoothing update of `v`; returns how far it moved.
     pub(crate) fn smooth_vertex(&mut self, v: u32) -> f64 {
         if self.cons[v as usize] == Constraint::Pinned {
@@ -219,7 +237,9 @@ impl Simplifier {
             q = self.attract(v, q);
         }
         // (the test is exact; the safe radius only skips it where it cannot fire)
-        if old.distance_squared(q) >= safe && self.m.would_flip_one(v, q) {
+        if (old.distance_squared(q) >= safe && self.m.would_flip_one(v, q))
+            || (matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(v, old, q))
+        {
             // a move that turns a quad over is not taken (it would fold the surface)
             self.cons[v as usize] = saved;
             return 0.0;
