@@ -191,6 +191,24 @@ fn a_short_line_is_released_once_the_mesh_is_coarser_than_it() {
     assert!(kept.positions().contains(&a) && kept.positions().contains(&b));
 }
 
+/// Spot's control cage (186 quads after conversion) has sharp dihedral angles almost
+/// everywhere, so the default crease angle makes a dense network of short lines. Before lines
+/// retired, no collapse was legal below 88 quads; now 1/7 of the input is reached.
+#[test]
+fn a_coarse_cage_full_of_creases_still_reaches_its_target() {
+    let Some(path) = common::shared_mesh("spot_control.obj") else {
+        println!("skipped: ../shared/data/meshes/spot_control.obj not present");
+        return;
+    };
+    let poly = quadlod::io::read_mesh(&path).unwrap();
+    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
+    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("a mixed polygon mesh is triangulated") };
+    let m0 = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    let target = m0.quad_count() / 7;
+    let out = simplify(&m0, Some(&tri), Options::default(), &Guides::default(), target);
+    assert!(out.quad_count() <= target && out.quad_count() + 4 >= target, "{} for {target}", out.quad_count());
+}
+
 #[test]
 fn a_density_map_asking_for_2x_finer_edges_on_half_a_sphere_gets_about_2() {
     let m0 = common::cube(16, true);

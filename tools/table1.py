@@ -2,10 +2,12 @@
 """Reproduce the paper's Table 1 layout with quadlod: for each mesh, the tri-to-quad input
 and simplified levels, measured by `quadlod stats --reference ORIG --json`.
 
-Usage: tools/table1.py [--bin target/release/quadlod] [--out out/table1] [MESH[:N1,N2..]] ...
+Usage: tools/table1.py [--bin target/release/quadlod] [--out out/table1] [--simplify-args "ARGS"]
+                      [MESH[:N1,N2..]] ...
 Default meshes: the shared set (../shared/data/meshes), levels 1/3 and 1/7 of the input
 quads, and the paper's bunny levels 11000, 5000, 3000. Times are wall-clock seconds of the
-`simplify` command (load + tri-to-quad + simplification + write).
+`simplify` command (load + tri-to-quad + simplification + write). --simplify-args passes
+options to every `simplify` (e.g. "--no-creases" for the simplifier without automatic creases).
 """
 import argparse, json, os, subprocess, sys, time
 
@@ -37,6 +39,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--bin", default=os.path.join(ROOT, "target", "release", "quadlod"))
     ap.add_argument("--out", default=os.path.join(ROOT, "out", "table1"))
+    ap.add_argument("--simplify-args", default="", help="extra options of every simplify command")
     ap.add_argument("meshes", nargs="*")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
@@ -60,7 +63,8 @@ def main():
         for n in targets:
             out = os.path.join(a.out, "%s.%d.obj" % (base, n))
             t0 = time.time()
-            subprocess.run([a.bin, "-q", "simplify", src, "--quads", str(n), "-o", out], check=True, capture_output=True)
+            extra = a.simplify_args.split()
+            subprocess.run([a.bin, "-q", "simplify", src, "--quads", str(n), "-o", out] + extra, check=True, capture_output=True)
             t = time.time() - t0
             print(row("", stats(a.bin, out, src), t))
         sys.stdout.flush()

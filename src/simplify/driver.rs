@@ -71,9 +71,6 @@ pub struct Simplifier {
     /// Distance within which a vertex is at a corner or on a line (a tiny fraction of the
     /// bounding box diagonal).
     pub(crate) pin_tol: f64,
-    /// Corners released by [`Self::retire_features`], whose doublets (kept while they were
-    /// pinned) go at the next [`Self::clean_released`].
-    pub(crate) released: Vec<u32>,
     /// `lambda` (density, Sec. 4.1) at each working vertex; all 1 without a density map.
     pub(crate) lam: Vec<f64>,
     /// `lambda` at each reference vertex, when a density map is given.
@@ -179,6 +176,13 @@ impl Simplifier {
                     self.rotate_profitable(sink);
                 }
                 if !self.collapse_shortest(sink) {
+                    // nothing left to collapse: feature lines the mesh has outgrown may be
+                    // what blocks it
+                    self.update_area();
+                    if self.retire_features() {
+                        did = true; // smooth, refresh the queues and go on
+                        break;
+                    }
                     self.report.exhausted = true;
                     break;
                 }
@@ -191,8 +195,10 @@ impl Simplifier {
             if !did {
                 break;
             }
-            self.update_mu();
-            self.clean_released(sink);
+            if self.update_mu() {
+                // mu was just refreshed: lines it has outgrown retire
+                self.retire_features();
+            }
             let seeds = std::mem::take(&mut self.touched);
             self.smooth_local(&seeds, sink);
             self.touched = seeds;
@@ -208,7 +214,6 @@ impl Simplifier {
         }
         if self.opts.final_smoothing {
             self.update_area();
-            self.clean_released(sink);
             let mut cb = |d, t| {
                 if let Some(p) = progress.as_deref_mut() {
                     p(Progress { phase: Phase::FinalSmoothing, done: d, total: t });
@@ -232,20 +237,22 @@ impl Simplifier {
             }
         }
         self.area = a;
-        self.since_area = 0;
-        self.update_mu();
-        self.retire_features();
+        // (counts as the first step since the refresh)
+        self.since_area = 1;
+        self.mu = (self.area / self.m.quad_count().max(1) as f64).sqrt();
     }
 
     /// `mu = sqrt(Area(M_i) / |M_i|)` (Eq. 2), with the area refreshed every 5% of quads
     /// (it changes slowly; an O(n) refresh per collapse would make the run quadratic).
-    fn update_mu(&mut self) {
+    /// Returns whether the area was refreshed.
+    fn update_mu(&mut self) -> bool {
         self.since_area += 1;
         if self.since_area > (self.m.quad_count() / 20).max(64) {
             self.update_area();
-            return;
+            return true;
         }
         self.mu = (self.area / self.m.quad_count().max(1) as f64).sqrt();
+        false
     }
 
     fn fill_queues(&mut self) {
@@ -750,16 +757,6 @@ impl Simplifier {
                 sink.record(&Record::Collapse(rec));
             }
         }
-    }
-
-    /// Removes the doublets at corners that [`Self::retire_features`] released.
-    fn clean_released(&mut self, sink: &mut dyn OpSink) {
-        for v in std::mem::take(&mut self.released) {
-            if !self.opts.keep_doublets && self.m.vertex_alive(v) {
-                self.remove_doublets_near(v, sink);
-            }
-        }
-        self.checkpoint(self.opts.keep_doublets, "removing the doublets of released corners");
     }
 
     /// Removes doublets among the corners of the quads around `w` (an edge collapse's

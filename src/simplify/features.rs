@@ -9,6 +9,7 @@
 //! so that the line runs along edges.
 
 use super::driver::Simplifier;
+use super::ops::doublet::is_doublet;
 use super::setup::lambda_on;
 use super::smooth::Constraint;
 use super::work::step;
@@ -94,12 +95,14 @@ impl Simplifier {
     /// Retires the feature lines now shorter than `feature_min_length_rel_mu * mu`
     /// ([`Curves::retire_shorter_than`](super::reference::Curves::retire_shorter_than)):
     /// their vertices become free (or move to a live line through them), the corners only
-    /// they made are released, and the collapses around those vertices are queued again.
-    pub(crate) fn retire_features(&mut self) {
+    /// they made are released (unless they carry a doublet), and the collapses around those
+    /// vertices are queued again.
+    /// Returns whether any line retired.
+    pub(crate) fn retire_features(&mut self) -> bool {
         if !self.curves.has_attractors()
             || !self.curves.retire_shorter_than(self.opts.feature_min_length_rel_mu * self.mu)
         {
-            return;
+            return false;
         }
         let tol = self.pin_tol;
         for v in 0..self.m.vertex_slots() as u32 {
@@ -115,21 +118,24 @@ impl Simplifier {
                     }
                 }
                 Constraint::Pinned => match self.curves.corner_index_near(p, tol) {
-                    Some(c) if !self.curves.corner_alive(c) => match self.curves.live_segment_near(p, tol) {
-                        Some((_, s)) => Constraint::Curve(s),
-                        None => Constraint::Free(self.reference.nearest(p).1),
-                    },
+                    // a doublet at a corner (Fig. 4) is kept while the corner is pinned, and
+                    // stays so: released, it would go, and the removal can cascade through a
+                    // coarse mesh far below the target
+                    Some(c) if !self.curves.corner_alive(c) && !is_doublet(&self.m, v) => {
+                        match self.curves.live_segment_near(p, tol) {
+                            Some((_, s)) => Constraint::Curve(s),
+                            None => Constraint::Free(self.reference.nearest(p).1),
+                        }
+                    }
                     _ => continue,
                 },
                 _ => continue,
             };
-            if self.cons[v as usize] == Constraint::Pinned {
-                self.released.push(v);
-            }
             self.cons[v as usize] = now;
             self.update_lambda(v);
             self.mark_topology(v);
         }
+        true
     }
 
     /// True if the edge `a`-`b` runs along a feature line: both ends are on one line (a

@@ -157,7 +157,6 @@ impl Simplifier {
             since_area: 0,
             debug_checks: false,
             pin_tol: on,
-            released: Vec::new(),
             lam,
             ref_lambda,
             moved_from: Vec::new(),
