@@ -209,6 +209,44 @@ fn a_coarse_cage_full_of_creases_still_reaches_its_target() {
     assert!(out.quad_count() <= target && out.quad_count() + 4 >= target, "{} for {target}", out.quad_count());
 }
 
+/// Fandisk (CAD, sharp creases) at 1/3, 1/7 and 1/10 of its quads: no face turned over
+/// against the original, and creases followed far better than without features. (Thin
+/// quads lying along a crease used to fold over it, keeping their vector area.)
+#[test]
+fn fandisk_keeps_its_creases_without_flipped_faces() {
+    let Some(path) = common::shared_mesh("fandisk.obj") else {
+        println!("skipped: ../shared/data/meshes/fandisk.obj not present");
+        return;
+    };
+    let poly = quadlod::io::read_mesh(&path).unwrap();
+    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
+    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("fandisk is a triangle mesh") };
+    let m0 = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    let creases = crease_segments(&poly, 60.0);
+    let diag = m0.bbox_diagonal();
+    // (without the per-step invariant checks of `simplify`, which make this minutes long)
+    let run = |opts: Options, n: usize| {
+        let mut s = Simplifier::with_guides(&m0, Some(&tri), opts, &Guides::default()).unwrap();
+        s.run(Target::Quads(n), &mut NullSink, None);
+        let out = s.mesh();
+        out.assert_invariants();
+        out.to_poly()
+    };
+    for div in [3, 7, 10] {
+        let n = m0.quad_count() / div;
+        let out = run(Options::default(), n);
+        let cmp = quadlod::metrics::stats(&out, Some(&poly), &Default::default(), None)
+            .unwrap()
+            .reference_comparison
+            .unwrap();
+        assert_eq!(cmp.flipped.unwrap().flipped_faces, 0, "1/{div}");
+        let with = feature_fidelity(&out, &creases, 0.02, diag).covered;
+        let plain = run(no_creases(), n);
+        let without = feature_fidelity(&plain, &creases, 0.02, diag).covered;
+        assert!(with > 0.8 && with > without + 0.3, "1/{div}: covered {with} with features, {without} without");
+    }
+}
+
 #[test]
 fn a_density_map_asking_for_2x_finer_edges_on_half_a_sphere_gets_about_2() {
     let m0 = common::cube(16, true);

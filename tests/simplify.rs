@@ -108,7 +108,22 @@ fn pillow_corner_doublets_are_kept_on_request() {
     assert!(t.report().doublets_removed >= 4);
     assert_eq!(doublets(&t.mesh()), 0);
     let (t, _) = run(&m0, Target::Quads(60), Options::default());
-    assert_eq!(doublets(&t.mesh()), 4, "pinned corner doublets are not removed");
+    let out = t.mesh();
+    // the four corners stay where they were; none of their doublets is removed (a later
+    // operation may give one a third face)
+    let corners: Vec<u32> = (0..out.vertex_count() as u32)
+        .filter(|&v| {
+            let p = out.position(v);
+            (p.x.abs() - 0.5).abs() < 1e-12 && (p.y.abs() - 0.5).abs() < 1e-12 && p.z == 0.0
+        })
+        .collect();
+    assert_eq!(corners.len(), 4, "a pinned corner moved or went");
+    assert!(
+        corners.iter().all(|&v| out.valence(v) <= 3),
+        "{:?}",
+        corners.iter().map(|&v| out.valence(v)).collect::<Vec<_>>()
+    );
+    assert!(doublets(&out) >= 3, "pinned corner doublets were removed");
 }
 
 #[test]

@@ -38,7 +38,7 @@ impl Simplifier {
         let r = self.opts.feature_radius * self.mu * self.lam[v as usize];
         let Some((f, s)) = self.curves.nearest_attractor(q, r) else { return q };
         let d = q.distance(f);
-        if d <= SNAP_REL * r {
+        if d <= SNAP_REL * r && !self.would_flatten(v, s) {
             self.cons[v as usize] = Constraint::Curve(s);
             return f;
         }
@@ -51,6 +51,19 @@ impl Simplifier {
             }
             _ => q,
         }
+    }
+
+    /// True if `v` snapping onto the line of segment `s` would put all four corners of one
+    /// of its quads on that line (a pinned corner counts as on it): the quad would have no
+    /// area, folded along the line. (Three on the line is the healed Fig. 5 case.)
+    fn would_flatten(&self, v: u32, s: u32) -> bool {
+        let line = self.curves.curve_of[s as usize];
+        let on = |x: u32| match self.cons[x as usize] {
+            Constraint::Curve(t) => self.curves.curve_of[t as usize] == line,
+            Constraint::Pinned => true,
+            Constraint::Free(_) => false,
+        };
+        self.m.outgoing(v).any(|h| (1..4).all(|i| on(self.m.origin(step(h, i)))))
     }
 
     /// Fig. 5: after `v` snapped onto a line, heals the quads around it that lie across the

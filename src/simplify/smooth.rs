@@ -238,7 +238,7 @@ impl Simplifier {
         }
         // (the test is exact; the safe radius only skips it where it cannot fire)
         if (old.distance_squared(q) >= safe && self.m.would_flip_one(v, q))
-            || (matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(v, old, q))
+            || (matches!(saved, Constraint::Curve(_)) && (self.squeezes_an_edge(v, old, q) || self.m.would_fold(v, q)))
         {
             // a move that turns a quad over is not taken (it would fold the surface)
             self.cons[v as usize] = saved;

@@ -236,6 +236,22 @@ impl WorkMesh {
         false
     }
 
+    /// True if moving `v` to `to` makes more corners of its quads fold back (a corner
+    /// triangle's normal against its quad's normal) than before. [`Self::would_flip_one`]
+    /// sees only a quad's vector area, which a thin quad lying along a feature line can keep
+    /// while it folds over itself; vertices sliding along lines are checked with this too.
+    pub fn would_fold(&self, v: u32, to: DVec3) -> bool {
+        let folded = |p: [DVec3; 4]| {
+            let n = quad_normal(p);
+            (0..4).filter(|&i| (p[(i + 1) % 4] - p[i]).cross(p[(i + 3) % 4] - p[i]).dot(n) <= 0.0).count()
+        };
+        self.outgoing(v).any(|h| {
+            let q = self.quad(face_of(h)).map(|u| self.pos[u as usize]);
+            let moved = self.quad(face_of(h)).map(|u| if u == v { to } else { self.pos[u as usize] });
+            folded(moved) > folded(q)
+        })
+    }
+
     /// Links two half-edges as twins (either may be `INVALID`, which makes the other a border
     /// half-edge).
     #[inline]
@@ -510,6 +526,16 @@ pub(crate) mod tests {
             }
         }
         QuadMesh::from_faces(p, &f).unwrap()
+    }
+
+    #[test]
+    fn a_fold_that_keeps_the_vector_area_is_caught() {
+        // one unit quad: corners 0 (0,0), 1 (1,0), 3 (1,1), 2 (0,1)
+        let w = WorkMesh::from_quad_mesh(&grid(1, 1));
+        let inward = DVec3::new(0.2, 0.2, 0.0); // corner (1,1) pulled past the diagonal 1-2
+        assert!(!w.would_flip_one(3, inward), "the vector area keeps its sign");
+        assert!(w.would_fold(3, inward));
+        assert!(!w.would_fold(3, DVec3::new(0.8, 1.3, 0.0)), "still convex");
     }
 
     #[test]
