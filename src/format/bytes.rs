@@ -169,10 +169,18 @@ impl<'a> Cursor<'a> {
     /// one encoding.
     #[inline]
     pub fn varint(&mut self, what: &'static str) -> Result<u64, DecodeError> {
+        // one and two bytes inline (most record fields); the rest, and every error, below
         if let Some(&b) = self.data.get(self.pos) {
             if b < 0x80 {
                 self.pos += 1;
                 return Ok(b as u64);
+            }
+            if let Some(&b1) = self.data.get(self.pos + 1) {
+                // a final zero group would be over-long: left to `varint_slow` to refuse
+                if b1 < 0x80 && b1 != 0 {
+                    self.pos += 2;
+                    return Ok((b & 0x7f) as u64 | (b1 as u64) << 7);
+                }
             }
         }
         self.varint_slow(what)
@@ -240,10 +248,11 @@ impl<'a> Cursor<'a> {
 }
 
 /// CRC-32 (IEEE 802.3, reflected, polynomial `0xEDB88320`, initial value and final xor
-/// `0xFFFFFFFF`); `crc32(b"123456789") == 0xCBF43926`.
+/// `0xFFFFFFFF`); `crc32(b"123456789") == 0xCBF43926`. Eight bytes a step ("slicing by
+/// 8": table `k` gives the CRC of a byte followed by `k` zero bytes).
 pub fn crc32(data: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut t = [0u32; 256];
+    const TABLES: [[u32; 256]; 8] = {
+        let mut t = [[0u32; 256]; 8];
         let mut i = 0;
         while i < 256 {
             let mut c = i as u32;
@@ -252,14 +261,37 @@ pub fn crc32(data: &[u8]) -> u32 {
                 c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
                 k += 1;
             }
-            t[i] = c;
+            t[0][i] = c;
             i += 1;
+        }
+        let mut k = 1;
+        while k < 8 {
+            let mut i = 0;
+            while i < 256 {
+                let p = t[k - 1][i];
+                t[k][i] = t[0][(p & 0xff) as usize] ^ (p >> 8);
+                i += 1;
+            }
+            k += 1;
         }
         t
     };
+    let t = &TABLES;
     let mut c = 0xFFFF_FFFFu32;
-    for &b in data {
-        c = TABLE[((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
+    let (blocks, rest) = data.as_chunks::<8>();
+    for b in blocks {
+        let lo = c ^ u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+        c = t[7][(lo & 0xff) as usize]
+            ^ t[6][((lo >> 8) & 0xff) as usize]
+            ^ t[5][((lo >> 16) & 0xff) as usize]
+            ^ t[4][(lo >> 24) as usize]
+            ^ t[3][b[4] as usize]
+            ^ t[2][b[5] as usize]
+            ^ t[1][b[6] as usize]
+            ^ t[0][b[7] as usize];
+    }
+    for &b in rest {
+        c = t[0][((c ^ b as u32) & 0xff) as usize] ^ (c >> 8);
     }
     c ^ 0xFFFF_FFFF
 }
@@ -272,6 +304,23 @@ mod tests {
     fn crc32_check_value() {
         assert_eq!(crc32(b"123456789"), 0xCBF4_3926);
         assert_eq!(crc32(b""), 0);
+        // every length and alignment against the bytewise definition
+        let bitwise = |d: &[u8]| {
+            let mut c = 0xFFFF_FFFFu32;
+            for &b in d {
+                c ^= b as u32;
+                for _ in 0..8 {
+                    c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+                }
+            }
+            c ^ 0xFFFF_FFFF
+        };
+        let data: Vec<u8> = (0..100u32).map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8).collect();
+        for a in 0..9 {
+            for e in a..data.len() {
+                assert_eq!(crc32(&data[a..e]), bitwise(&data[a..e]), "{a}..{e}");
+            }
+        }
     }
 
     #[test]

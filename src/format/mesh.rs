@@ -77,6 +77,9 @@ impl Fan<'_> {
     }
 }
 
+/// Valences [`LevelMesh::check_vertex`] checks with bit masks (a power of two).
+const LANES: usize = 8;
+
 /// Corners a vertex slot holds inline.
 const INLINE: usize = 7;
 
@@ -130,7 +133,16 @@ pub(crate) struct LevelMesh {
     check_out: Vec<u32>,
     check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
+    /// The vertices a record's check looks at (see [`Self::touch_check`]).
     touched: Vec<u32>,
+    /// Faces a record rewrote other than in ways that keep their corners distinct.
+    touched_faces: Vec<u32>,
+    /// Vertices of which a record's check looks at the valence only.
+    touched_valence: Vec<u32>,
+    /// Per vertex, the `touch_gen` of the last record that put it in `touched`.
+    touch_mark: Vec<u32>,
+    /// Counts records (see `touch_mark`).
+    touch_gen: u32,
     /// A split's corners of `k` in list order (see [`Fan`]).
     fan: Vec<u32>,
     /// While `recording`, every change is appended to `journal`.
@@ -796,10 +808,56 @@ impl LevelMesh {
         self.set_pos(k, kf);
         self.touch_v(k);
         if validate {
-            self.touched.extend_from_slice(&q);
-            for &c in &moved {
-                let f = c & !3;
-                self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
+            // Which vertices a split can make invalid (spec §12.3). The mesh before it is
+            // valid (the base is checked whole and every record after it checked), and
+            // validity (§12.1) is a property of each vertex's corners, their faces, and
+            // their faces' neighbour vertices. Let `W` be the walk (the corners renamed
+            // from `k` to the new `w`) and `q = (k, b, w, d)` the new face (with the new
+            // dangling `g` for a missing side). For a vertex `u` not in `q`:
+            //
+            // - `u` gains no corner and loses none: only corners of `k` change vertex and
+            //   the new face's corners are `q`. Its valence (at most 512, at least 1) and
+            //   the set of its faces are as before.
+            // - No face of `u` repeats a vertex: its faces are unchanged, or walk faces in
+            //   which `k` became `w`, a new vertex only in walk faces and the new face,
+            //   and each walk face held `k` once.
+            // - What can change is its neighbours: where `u` is `out(c)` or `in(c)` of a
+            //   walk corner `c`, one of its outgoing or incoming neighbours goes from `k`
+            //   to `w`. Draw each corner of `u` as an arc from its outgoing to its
+            //   incoming neighbour: `u` is valid exactly when those arcs have distinct
+            //   tails and distinct heads and form one path or one cycle (`next_around`
+            //   follows the arcs). Renaming the vertex `k` of the arcs keeps all of that
+            //   unless the two arcs through `k` (one ending, one starting there) are
+            //   renamed differently: `u` is a neighbour of `k` along an edge `k - u` with
+            //   one face in `W` and the other not. `W` is a chain of `k`'s fan
+            //   (`next_around` from `first`; a FaceCount walk that wraps does so across
+            //   `k`'s border, where no edge has two faces), so that edge is the outgoing
+            //   edge of `first` (`u = out(first)`, with `prev_around(first)` outside `W`)
+            //   or the incoming edge of `last` (`u = in(last)`, `next_around(last)`
+            //   outside `W`). Where such a face exists the form is FaceCount, FaceBorder
+            //   (at `first`) or BorderCount (at `last`: BorderCount starts on the border,
+            //   FaceBorder ends there), and then `u` is `b = out(first)` or
+            //   `d = in(last)` (§8.3): in `q`. An empty walk (Gap, and the dangling forms
+            //   with no face moving) renames nothing, a full walk around an interior `k`
+            //   has no such edge (and is refused anyway: there `b = d`).
+            //
+            // So a vertex not in `q` stays valid, and checking `q` proves the level valid.
+            // Its checks cover what does change: `k`'s remaining fan and the new face,
+            // `w`'s fan, the valences of `b` and `d` (one corner more each) and their fans
+            // across the cut edges. No face needs its corners checked distinct: the new
+            // one is (`b != d`, neither is `k`: `split_fan`; `w` and `g` are new), and the
+            // walk's faces only have `k` replaced by the new `w` (`check_fan`).
+            //
+            // With `then_rotate`, `q` is checked after the rotation, which `rotate_vertex`
+            // argues for from a level valid around `k` and its ring. Only `q` may be
+            // invalid between the two steps (and `q` is checked at the end): `k` is valid
+            // there too, being the arcs of `k`'s old path or cycle with the walk's
+            // sub-path from `b` to `d` replaced by the new face's arc `b -> d` (one path
+            // or cycle again; `b` and `d` were the tail and head of the removed arcs, or
+            // new, or the two ends of `k`'s border path), with fewer corners than before
+            // unless the walk is empty, when a valence of 513 is refused by the rotation.
+            for w in q {
+                self.touch_check(w);
             }
         }
         self.scratch = moved;
@@ -890,13 +948,30 @@ impl LevelMesh {
             }
             self.reface(c / 4, q);
             if validate {
-                let f = c & !3;
-                self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
+                // the new neighbour across the face's outgoing edge gained a corner
+                self.touched_valence.push(n[0]);
+                self.touched_faces.push(c / 4);
             }
         }
         if validate {
-            // the vertices that lost a corner are among the old corners, still in these faces
-            self.touched.push(v);
+            // Which vertices a rotation can make invalid (spec §12.3). Before it the level
+            // is valid around `v` and its ring (for a split's rotation, see `split`): `v`'s
+            // faces are `F_j = (v, s_j, t_j, s_(j+1))` around it (indices mod the valence,
+            // the `s_j` distinct), and un-rotating makes them `(v, t_j, s_(j+1), t_(j+1))`;
+            // no other face changes. `v` itself is checked. For another vertex `u`, draw
+            // each of its corners as an arc from its outgoing to its incoming neighbour;
+            // `u` is valid exactly when the arcs have distinct tails and distinct heads and
+            // form one path or one cycle, with 1 to 512 corners. Where `u` is some `s_j`,
+            // its arcs `t_j -> v -> t_(j-1)` (faces `F_j`, `F_(j-1)`) become one arc
+            // `t_j -> t_(j-1)`; where `u` is some `t_i`, its arc `s_(i+1) -> s_i` becomes
+            // `s_(i+1) -> v -> s_i`; its other arcs (faces without `v`, which never hold
+            // `v` either) stay. `u` is an `s` at most once, and a `t` at most once when
+            // `v`'s outgoing neighbours (now the `t_j`) are distinct, which `v`'s check
+            // proves. So the tails and heads stay distinct (`v` is one of them at most
+            // once before and after), and shortening or subdividing a path through `v`
+            // keeps one path or one cycle; `u` loses no corner below 1 (an `s` had two in
+            // `v`'s faces) and gains one per `t`: its valence is the one thing to check.
+            self.touch_check(v);
         }
         self.scratch2 = cs;
         self.rot_buf = new;
@@ -929,8 +1004,10 @@ impl LevelMesh {
             }
         }
         if validate {
-            self.touched.clear();
-            self.touched.extend_from_slice(&[a, b, c, d, e, f]);
+            for w in [a, b, c, d, e, f] {
+                self.touch_check(w);
+            }
+            self.touched_faces.extend_from_slice(&[face, cb / 4]);
         }
         Ok(())
     }
@@ -1073,7 +1150,9 @@ impl LevelMesh {
     /// mesh around the change; if not, the record is undone and the fault returned.
     pub fn refine(&mut self, r: &Record, moves: &[Move], step_n: i64, validate: bool) -> Result<(), RecordFault> {
         self.sync_lists();
-        self.touched.clear();
+        if validate {
+            self.touch_reset();
+        }
         match *r {
             Record::Moves { start, len } => {
                 return self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, 1)
@@ -1087,8 +1166,23 @@ impl LevelMesh {
                 self.coarsen(r, moves, step_n)?;
                 return Err(e);
             }
+            #[cfg(debug_assertions)]
+            self.debug_check_all();
         }
         Ok(())
+    }
+
+    /// In debug builds (tests, fuzzing), the proof that the vertices a record's check looks
+    /// at suffice (see `split` and `rotate_vertex`): on a small mesh, every vertex is valid.
+    #[cfg(debug_assertions)]
+    fn debug_check_all(&self) {
+        if self.vertex_count() <= 1024 {
+            for u in 0..self.vertex_count() {
+                if let Err(e) = self.check_vertex(u) {
+                    panic!("a record passed its check but left vertex {u} invalid: {e:?}");
+                }
+            }
+        }
     }
 
     /// Undoes one record (coarsening); the mesh must be the one the record produced.
@@ -1104,33 +1198,75 @@ impl LevelMesh {
         }
     }
 
+    /// Checks the vertices of `touched` (each once: see [`Self::touch_check`]).
     fn check_touched(&mut self) -> Result<(), RecordFault> {
-        let mut t = std::mem::take(&mut self.touched);
-        t.sort_unstable();
-        t.dedup();
-        let r = t.iter().try_for_each(|&v| self.check_vertex(v));
-        self.touched = t;
-        r
+        self.touched_faces.iter().try_for_each(|&f| self.check_face(f))?;
+        self.touched.iter().try_for_each(|&v| self.check_fan(v))?;
+        for &v in &self.touched_valence {
+            let n = self.slots[v as usize].n as usize;
+            if n > MAX_VALENCE {
+                return Err(RecordFault::Valence { vertex: v, valence: cs_len_u32(n), limit: MAX_VALENCE as u32 });
+            }
+        }
+        Ok(())
     }
 
-    /// Checks that vertex `v` is manifold (spec §12): it has 1 to `MAX_VALENCE` corners, its
+    /// Puts `v` in `touched` unless the current record has put it there already.
+    #[inline]
+    fn touch_check(&mut self, v: u32) {
+        let i = v as usize;
+        if i >= self.touch_mark.len() {
+            // vertex ids are below the vertex count, itself within the reader's limits
+            self.touch_mark.resize((i + 1).max(2 * self.touch_mark.len()), 0);
+        }
+        if self.touch_mark[i] != self.touch_gen {
+            self.touch_mark[i] = self.touch_gen;
+            self.touched.push(v);
+        }
+    }
+
+    /// Starts the `touched` set of a new record.
+    #[inline]
+    fn touch_reset(&mut self) {
+        self.touched.clear();
+        self.touched_valence.clear();
+        self.touched_faces.clear();
+        self.touch_gen = self.touch_gen.wrapping_add(1);
+        if self.touch_gen == 0 {
+            self.touch_mark.fill(0);
+            self.touch_gen = 1;
+        }
+    }
+
+    /// Checks that vertex `v` is valid (spec §12.1): it has 1 to `MAX_VALENCE` corners, its
     /// faces do not repeat it or any other corner, its outgoing and incoming edges are all
     /// distinct, and walking from face to face around it visits every corner in one cycle
     /// (interior) or one chain (border).
-    pub fn check_vertex(&mut self, v: u32) -> Result<(), RecordFault> {
-        let mut cs = std::mem::take(&mut self.scratch);
-        let (mut outs, mut inns) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
-        self.corners_of(v, &mut cs);
-        let r = self.check_vertex_in(v, &cs, &mut outs, &mut inns);
-        self.scratch = cs;
-        (self.check_out, self.check_inn) = (outs, inns);
-        r
+    pub fn check_vertex(&self, v: u32) -> Result<(), RecordFault> {
+        for &c in self.list(v).iter().rev().take(MAX_VALENCE + 1) {
+            self.check_face(c / 4)?;
+        }
+        self.check_fan(v)
     }
 
-    /// The checks of [`Self::check_vertex`]; `succ` and `pred` are looked up among the
-    /// corners' neighbours gathered once into `outs` and `inns` (the same answers: the
-    /// neighbours are checked distinct first).
-    fn check_vertex_in(&self, v: u32, cs: &[u32], outs: &mut Vec<u32>, inns: &mut Vec<u32>) -> Result<(), RecordFault> {
+    /// Checks that face `f` has four distinct corners (spec §12.1, condition 2).
+    #[inline]
+    fn check_face(&self, f: u32) -> Result<(), RecordFault> {
+        let i = 4 * f as usize;
+        let Some(&[q0, q1, q2, q3]) = self.corners.get(i..i + 4) else {
+            return Err(RecordFault::NoSuchFace { face: f, count: self.face_count() });
+        };
+        if q0 == q1 || q0 == q2 || q0 == q3 || q1 == q2 || q1 == q3 || q2 == q3 {
+            return Err(repeated_corner(f, [q0, q1, q2, q3]));
+        }
+        Ok(())
+    }
+
+    /// [`Self::check_vertex`] but for its faces' corners being distinct: what a record's
+    /// check asks of a vertex whose faces are known distinct (the record checks the faces
+    /// it rewrites itself; the others are as in the valid level before it).
+    pub fn check_fan(&self, v: u32) -> Result<(), RecordFault> {
+        let cs = self.list(v);
         let n = cs.len();
         if n == 0 {
             return Err(RecordFault::NonManifold { vertex: v });
@@ -1138,49 +1274,93 @@ impl LevelMesh {
         if n > MAX_VALENCE {
             return Err(RecordFault::Valence { vertex: v, valence: cs_len_u32(n), limit: MAX_VALENCE as u32 });
         }
-        for &c in cs {
-            let q = self.face(c / 4);
-            for i in 0..4 {
-                for j in i + 1..4 {
-                    if q[i] == q[j] {
-                        return Err(RecordFault::RepeatedCorner { face: c / 4, vertex: q[i] });
-                    }
-                }
-            }
+        let ok = if n <= LANES {
+            let (mut o, mut i, mut seen) = ([NONE; LANES], [NONE; LANES], [false; LANES]);
+            self.fan_is_one(cs, &mut o[..n], &mut i[..n], &mut seen[..n])
+        } else {
+            let (mut o, mut i, mut seen) = (vec![NONE; n], vec![NONE; n], vec![false; n]);
+            self.fan_is_one(cs, &mut o, &mut i, &mut seen)
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(RecordFault::NonManifold { vertex: v })
         }
-        outs.clear();
-        inns.clear();
-        outs.extend(cs.iter().map(|&c| self.out(c)));
-        inns.extend(cs.iter().map(|&c| self.inn(c)));
-        for i in 0..n {
-            for j in i + 1..n {
-                if outs[i] == outs[j] || inns[i] == inns[j] {
-                    return Err(RecordFault::NonManifold { vertex: v });
-                }
-            }
-        }
-        // pred(i): the corner whose incoming edge starts where i's outgoing edge ends;
-        // succ(i): the corner whose outgoing edge ends where i's incoming edge starts
-        let succ = |i: usize| outs.iter().position(|&o| o == inns[i]);
-        let mut starts = (0..n).filter(|&i| !inns.contains(&outs[i]));
-        let border = starts.next();
-        if starts.next().is_some() {
-            return Err(RecordFault::NonManifold { vertex: v });
-        }
-        let first = border.unwrap_or(0);
-        let mut c = first;
-        for _ in 1..n {
-            match succ(c) {
-                Some(x) if x != first => c = x,
-                _ => return Err(RecordFault::NonManifold { vertex: v }),
-            }
-        }
-        let end = succ(c);
-        if (border.is_none() && end != Some(first)) || (border.is_some() && end.is_some()) {
-            return Err(RecordFault::NonManifold { vertex: v });
-        }
-        Ok(())
     }
+
+    /// Conditions 3 and 4 of spec §12.1 for the corners `cs` (in any order); `o`, `i` and
+    /// `seen` are scratch as long as `cs`.
+    ///
+    /// Each corner is an arc from its outgoing neighbour `o` to its incoming one `i`, and
+    /// `succ(a)` (next_around) is the corner whose `o` is `a`'s `i`. The conditions hold
+    /// exactly when the `i` are distinct and the arcs chain head to tail into one cycle
+    /// or one path through all corners: then the `o` are distinct too, being the `i` of
+    /// their predecessors on the chain plus, for a path, the first tail, which is no `i`
+    /// (and, conversely, a valid fan has unique successors, so the walks below take it).
+    /// The walk goes forwards from corner 0 (taking the first match) until it closes
+    /// (interior) or ends, then, if it ended, backwards from corner 0 to the path's start.
+    #[inline(always)]
+    fn fan_is_one(&self, cs: &[u32], o: &mut [u32], i: &mut [u32], seen: &mut [bool]) -> bool {
+        let n = cs.len();
+        let cn = &self.corners;
+        for ((&c, o), i) in cs.iter().zip(o.iter_mut()).zip(i.iter_mut()) {
+            match (cn.get(step(c, 1) as usize), cn.get(step(c, 3) as usize)) {
+                (Some(&a), Some(&b)) => (*o, *i) = (a, b),
+                _ => return false,
+            }
+        }
+        for a in 0..n {
+            let ia = i[a];
+            if i[a + 1..].contains(&ia) {
+                return false;
+            }
+        }
+        seen[0] = true;
+        let mut count = 1;
+        let mut c = 0;
+        loop {
+            let head = i[c];
+            match o.iter().position(|&x| x == head) {
+                Some(0) => return count == n,
+                Some(x) if !seen[x] => {
+                    seen[x] = true;
+                    count += 1;
+                    c = x;
+                }
+                Some(_) => return false,
+                None => break,
+            }
+        }
+        // a path: the part before corner 0
+        c = 0;
+        loop {
+            let tail = o[c];
+            match i.iter().position(|&x| x == tail) {
+                Some(x) if !seen[x] => {
+                    seen[x] = true;
+                    count += 1;
+                    c = x;
+                }
+                Some(_) => return false,
+                None => return count == n,
+            }
+        }
+    }
+}
+
+/// The fault of a face `q` (id `f`) with a repeated corner: the first repeated vertex.
+#[cold]
+fn repeated_corner(f: u32, q: [u32; 4]) -> RecordFault {
+    let mut vertex = q[0];
+    'found: for i in 0..4 {
+        for j in i + 1..4 {
+            if q[i] == q[j] {
+                vertex = q[i];
+                break 'found;
+            }
+        }
+    }
+    RecordFault::RepeatedCorner { face: f, vertex }
 }
 
 fn cs_len_u32(n: usize) -> u32 {

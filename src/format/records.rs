@@ -236,6 +236,8 @@ pub(crate) fn parse(
                     return Err(c.err(DecodeErrorKind::OutOfRange { what: "move count", value: 0, max: v as u64 }));
                 }
                 let start = out.moves.len() as u32;
+                // four bytes or more each
+                out.moves.reserve(n.min(c.remaining() / 4));
                 let mut prev: i64 = -1;
                 for _ in 0..n {
                     let gap = c.varint_max("move vertex gap", v as u64)? as i64;

@@ -410,6 +410,8 @@ impl Lod {
         scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
         let start = (self.chunk_vertices_start(c), self.chunk_start(c));
         let parsed = &mut self.parsed[c];
+        // as many records as the index says, if the bytes can hold them (two bytes or more each)
+        parsed.records.reserve((e.records as usize).min(self.zbuf.len() / 2));
         parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), parsed)?;
         if parsed.records.len() != e.records as usize {
             return Err(DecodeError {
@@ -424,6 +426,17 @@ impl Lod {
         parsed.records.shrink_to_fit();
         parsed.moves.shrink_to_fit();
         parsed.transitions.shrink_to_fit();
+        // The chunk's records are parsed whole: its end counts are what they add up to, and
+        // so within a constant factor of its bytes. Room for its level, and for its recorded
+        // changes (some 7 per record and one per move in the files of this crate's writer;
+        // at most one per byte of the chunk is made in advance), is made once rather than
+        // by repeated growth.
+        self.mesh.reserve(e.vertices_end, e.quads_end);
+        if self.replay[c].ends.is_empty() {
+            let guess = 7 * parsed.records.len() + parsed.moves.len();
+            self.replay[c].changes.reserve(guess.min(self.zbuf.len()));
+            self.replay[c].ends.reserve(parsed.transitions.len());
+        }
         self.loaded[c] = true;
         Ok(())
     }
@@ -504,6 +517,7 @@ impl Lod {
             if record {
                 let rp = &mut self.replay[c];
                 self.recorded += rp.changes.len() - start;
+
                 rp.ends.push(rp.changes.len() as u32);
                 self.validated[c] = t as u32 + 1;
                 if rp.ends.len() + 1 == self.parsed[c].transitions.len() {
