@@ -1369,8 +1369,136 @@ fn cs_len_u32(n: usize) -> u32 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn change_is_compact() {
         assert_eq!(std::mem::size_of::<super::Change>(), 20);
+    }
+
+    /// An `n` by `n` grid of quads, every vertex at the same grid point.
+    fn grid(n: u32) -> LevelMesh {
+        let mut m = LevelMesh::new(16);
+        for _ in 0..(n + 1) * (n + 1) {
+            m.push_vertex([1000; 3]);
+        }
+        let v = |i: u32, j: u32| j * (n + 1) + i;
+        for j in 0..n {
+            for i in 0..n {
+                m.push_face([v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]);
+            }
+        }
+        m
+    }
+
+    fn all_valid(m: &LevelMesh) -> bool {
+        (0..m.vertex_count()).all(|v| m.check_vertex(v).is_ok())
+    }
+
+    fn split(k: u32, form: Form, sel: u32, side_exists: bool, then_rotate: bool, rot: u8) -> Record {
+        Record::Split(Split {
+            k,
+            form,
+            sel,
+            rot,
+            parity: 0,
+            then_rotate,
+            side_exists,
+            mode: PosMode::Keep,
+            r: [0; 3],
+            res: [0; 3],
+            dres: [0; 3],
+        })
+    }
+
+    /// The reduced checks of a record (spec §12.3: a split's new face, a rotation's centre
+    /// and its new neighbours' valences) accept exactly the records after which every
+    /// vertex is valid, over random walks through valid meshes made of random records.
+    #[test]
+    fn reduced_checks_agree_with_checking_every_vertex() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = |n: u32| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((x >> 33) % n.max(1) as u64) as u32
+        };
+        let (mut accepted, mut refused) = (0, 0);
+        for walk in 0..40 {
+            let mut m = grid(1 + walk % 5);
+            assert!(all_valid(&m));
+            for _ in 0..3000 {
+                if m.vertex_count() > 400 {
+                    break;
+                }
+                let (nv, nf) = (m.vertex_count(), m.face_count());
+                let r = match rnd(10) {
+                    0 => Record::VertexRotation { v: rnd(nv) },
+                    1 => Record::EdgeRotation {
+                        face: rnd(nf),
+                        corner: rnd(4) as u8,
+                        spin: if rnd(2) == 0 { Spin::Ccw } else { Spin::Cw },
+                    },
+                    _ => {
+                        let k = rnd(nv);
+                        let val = m.corners_of_count(k);
+                        let form = [Form::FaceCount, Form::BorderCount, Form::FaceBorder, Form::Gap][rnd(4) as usize];
+                        let sel = match form {
+                            Form::FaceCount => rnd((val + 1) * (val + 1) + 2),
+                            Form::Gap => 0,
+                            _ => rnd(val + 2),
+                        };
+                        let side = form.border_side() && rnd(2) == 0;
+                        split(k, form, sel, side, rnd(3) == 0, rnd(4) as u8)
+                    }
+                };
+                let mut checked = m.clone();
+                let got = checked.refine(&r, &[], 1, true);
+                let mut plain = m.clone();
+                match plain.refine(&r, &[], 1, false) {
+                    Err(_) => assert!(got.is_err(), "{r:?} applies only when checked"),
+                    Ok(()) => {
+                        let valid = all_valid(&plain);
+                        assert_eq!(got.is_ok(), valid, "{r:?}: checked {got:?}, every vertex valid: {valid}");
+                        if valid {
+                            assert_eq!((&checked.corners, &checked.pos), (&plain.corners, &plain.pos));
+                            m = checked;
+                            accepted += 1;
+                        } else {
+                            refused += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // the walks must exercise both outcomes
+        eprintln!("accepted {accepted}, refused after applying {refused}");
+        assert!(accepted > 5000 && refused > 500, "accepted {accepted}, refused {refused}");
+    }
+
+    /// A split whose new face would give `d` a 513th corner is refused, and undone.
+    #[test]
+    fn a_split_past_the_valence_limit_at_d_is_refused() {
+        // 512 quads around vertex 0, ring vertices 1..=1024
+        let mut m = LevelMesh::new(16);
+        for _ in 0..=1024 {
+            m.push_vertex([1000; 3]);
+        }
+        let ring = |i: u32| 1 + i % 1024;
+        for j in 0..512 {
+            m.push_face([0, ring(2 * j), ring(2 * j + 1), ring(2 * j + 2)]);
+        }
+        assert!(all_valid(&m));
+        assert_eq!(m.corners_of_count(0), 512);
+        // k = ring(0) has the corners of faces 0 (first by id) and 511; FaceCount j = 0,
+        // count 1 moves face 0: b = out(first) = ring(1), d = in(first) = vertex 0
+        let before = m.clone();
+        let r = split(ring(0), Form::FaceCount, 1, false, false, 0);
+        let e = m.refine(&r, &[], 1, true).unwrap_err();
+        assert!(matches!(e, RecordFault::Valence { vertex: 0, valence: 513, .. }), "{e:?}");
+        assert_eq!((&m.corners, &m.pos), (&before.corners, &before.pos));
+        // a split there that leaves vertex 0 alone (a new quad hanging on the border edge
+        // ring(2) -> ring(3)) is fine
+        let r = split(ring(2), Form::BorderCount, 0, false, false, 0);
+        m.refine(&r, &[], 1, true).unwrap();
+        assert!(all_valid(&m));
     }
 }
