@@ -186,6 +186,39 @@ impl<'a> Cursor<'a> {
         self.varint_slow(what)
     }
 
+    /// The next `N` varints if each takes one or two bytes (well-formed: a second byte is
+    /// a final non-zero group), with the bytes they take; `None` (nothing read) otherwise.
+    /// A fast path for runs of small fields: the caller reads them again one by one, with
+    /// their checks and errors, when it gets `None` or a value it must refuse.
+    #[inline]
+    pub fn peek_short_varints<const N: usize>(&self) -> Option<([u64; N], usize)> {
+        let d = &self.data[self.pos..];
+        let mut out = [0u64; N];
+        let mut p = 0;
+        for o in &mut out {
+            let b = *d.get(p)?;
+            if b < 0x80 {
+                *o = b as u64;
+                p += 1;
+            } else {
+                let b1 = *d.get(p + 1)?;
+                if b1 >= 0x80 || b1 == 0 {
+                    return None;
+                }
+                *o = (b & 0x7f) as u64 | (b1 as u64) << 7;
+                p += 2;
+            }
+        }
+        Some((out, p))
+    }
+
+    /// Skips `n` bytes that [`Self::peek_short_varints`] has read.
+    #[inline]
+    pub fn skip(&mut self, n: usize) {
+        debug_assert!(n <= self.remaining());
+        self.pos += n;
+    }
+
     #[inline(never)]
     fn varint_slow(&mut self, what: &'static str) -> Result<u64, DecodeError> {
         let at = self.offset();

@@ -3,7 +3,7 @@
 //! A chunk holds whole *transitions* in refinement order. A transition takes level `n` to
 //! level `n + 1`: an optional move batch, one split, then zero or more rotations.
 
-use super::bytes::{id_width, put_id, put_svarint, put_varint, Cursor};
+use super::bytes::{id_width, put_id, put_svarint, put_varint, unzigzag, Cursor};
 use super::error::{DecodeError, DecodeErrorKind, RecordFault};
 
 /// Record kind in the low two bits of the opcode byte.
@@ -240,6 +240,18 @@ pub(crate) fn parse(
                 out.moves.reserve(n.min(c.remaining() / 4));
                 let mut prev: i64 = -1;
                 for _ in 0..n {
+                    // the usual move (four short varints, a gap within the count) at once
+                    if let Some(([gap, x, y, z], len)) = c.peek_short_varints::<4>() {
+                        let id = prev + 1 + gap as i64;
+                        if id < v as i64 {
+                            c.skip(len);
+                            prev = id;
+                            // below 2^14: exact in i32
+                            let delta = [unzigzag(x) as i32, unzigzag(y) as i32, unzigzag(z) as i32];
+                            out.moves.push(Move { v: id as u32, delta });
+                            continue;
+                        }
+                    }
                     let gap = c.varint_max("move vertex gap", v as u64)? as i64;
                     let id = prev + 1 + gap;
                     if id >= v as i64 {
@@ -293,11 +305,18 @@ pub(crate) fn parse(
                     res: [0; 3],
                     dres: [0; 3],
                 };
-                for a in 0..3 {
-                    s.r[a] = c.svarint("split coarse offset")?;
-                }
-                for a in 0..3 {
-                    s.res[a] = c.svarint("split residual")?;
+                if let Some((x, len)) = c.peek_short_varints::<6>() {
+                    // below 2^14: exact in i32
+                    c.skip(len);
+                    s.r = [unzigzag(x[0]) as i32, unzigzag(x[1]) as i32, unzigzag(x[2]) as i32];
+                    s.res = [unzigzag(x[3]) as i32, unzigzag(x[4]) as i32, unzigzag(x[5]) as i32];
+                } else {
+                    for a in 0..3 {
+                        s.r[a] = c.svarint("split coarse offset")?;
+                    }
+                    for a in 0..3 {
+                        s.res[a] = c.svarint("split residual")?;
+                    }
                 }
                 if s.dangling() {
                     for a in 0..3 {

@@ -92,6 +92,9 @@ pub struct Lod {
     validated: Vec<u32>,
     zbuf: Vec<u8>,
     zstd: Option<Zstd>,
+    /// The buffers of the last chunk whose records were dropped, for the next one to parse
+    /// into (cleared; the capacity of one chunk).
+    spare: Parsed,
 }
 
 /// The changes of a chunk's first transitions, in the refining direction.
@@ -179,6 +182,7 @@ impl Lod {
             recorded: 0,
             zbuf: Vec::new(),
             zstd: None,
+            spare: Parsed::default(),
         })
     }
 
@@ -409,6 +413,9 @@ impl Lod {
         let Some(Zstd(d)) = self.zstd.as_mut() else { unreachable!("set above") };
         scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
         let start = (self.chunk_vertices_start(c), self.chunk_start(c));
+        if self.parsed[c].records.capacity() == 0 {
+            self.parsed[c] = std::mem::take(&mut self.spare);
+        }
         let parsed = &mut self.parsed[c];
         // as many records as the index says, if the bytes can hold them (two bytes or more each)
         parsed.records.reserve((e.records as usize).min(self.zbuf.len() / 2));
@@ -524,7 +531,7 @@ impl Lod {
                     // every transition of the chunk is recorded: its records are not needed
                     rp.changes.shrink_to_fit();
                     rp.ends.shrink_to_fit();
-                    self.parsed[c] = Parsed::default();
+                    self.spare = std::mem::take(&mut self.parsed[c]);
                     self.loaded[c] = false;
                 }
             }
