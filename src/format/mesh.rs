@@ -841,23 +841,45 @@ impl LevelMesh {
             //   with no face moving) renames nothing, a full walk around an interior `k`
             //   has no such edge (and is refused anyway: there `b = d`).
             //
-            // So a vertex not in `q` stays valid, and checking `q` proves the level valid.
-            // Its checks cover what does change: `k`'s remaining fan and the new face,
-            // `w`'s fan, the valences of `b` and `d` (one corner more each) and their fans
-            // across the cut edges. No face needs its corners checked distinct: the new
-            // one is (`b != d`, neither is `k`: `split_fan`; `w` and `g` are new), and the
-            // walk's faces only have `k` replaced by the new `w` (`check_fan`).
+            // So a vertex not in `q` stays valid. Those in `q` change in ways that keep
+            // their arcs one path or one cycle (below; the arcs of the new face are, with
+            // the rotation `rot` not mattering, `b -> d` at `k`, `w -> k` at `b`,
+            // `d -> b` at `w` and `k -> w` at `d`), so all a split needs checked is their
+            // corner counts (one more for `b`, `w`, `d`; one more for `k` unless faces
+            // move). Write `k`'s fan as the chain or cycle `c_0, c_1, ..` of `next_around`
+            // (a border chain from the out-border `co` to the in-border corner `ci`),
+            // whose arcs run `out(c_0) -> in(c_0) = out(c_1) -> ..`; the walk is a run of
+            // it from `b = out(first)` to `d = in(last)` (for the FaceCount forms; across
+            // `k`'s border gap if it wraps), or the chain's end from `co` or to `ci`.
             //
-            // With `then_rotate`, `q` is checked after the rotation, which `rotate_vertex`
-            // argues for from a level valid around `k` and its ring. Only `q` may be
-            // invalid between the two steps (and `q` is checked at the end): `k` is valid
-            // there too, being the arcs of `k`'s old path or cycle with the walk's
-            // sub-path from `b` to `d` replaced by the new face's arc `b -> d` (one path
-            // or cycle again; `b` and `d` were the tail and head of the removed arcs, or
-            // new, or the two ends of `k`'s border path), with fewer corners than before
-            // unless the walk is empty, when a valence of 513 is refused by the rotation.
+            // - `k`: the walk's run of arcs, from `b` to `d`, is replaced by `b -> d`. For
+            //   a border side `b = in(ci)` (`d = out(co)`), or the new `g`, the new arc
+            //   instead extends `k`'s path at its end (start); `in(ci)` is no `out` of `k`
+            //   (it would give `ci` a `next_around`), nor `out(co)` an `in`. One path or
+            //   cycle again, the tails and heads distinct.
+            // - `w`: the walk's run (or its two pieces, if it wraps across the gap) plus
+            //   `d -> b`: a cycle, or one path when the walk starts at `co` or ends at
+            //   `ci` (then `b` or `d` is `g`, or new among the run's vertices as above).
+            // - `b = out(first)`: its arc `x -> k` in `first`'s face becomes `x -> w` and
+            //   the new `w -> k` follows: an arc subdivided at the new `w`. For a border
+            //   side `b = in(ci)` (face not moved), `w -> k` starts its path, which began
+            //   at `k` (`b` has no arc into `k`, which would be an edge `k -> b` of `k`).
+            //   The new `g` has the one arc `w -> k`.
+            // - `d = in(last)`: likewise `k -> z` becomes `k -> w -> z`; for a border
+            //   side `d = out(co)` its path, which ended at `k`, gains `k -> w`.
+            //
+            // (`b` and `d` keep their other arcs: `b` is in no other moved face next to
+            // `k`, the outgoing and incoming neighbours of `k` being distinct and the walk
+            // not covering `k`'s cycle, as then `b = d`.) No face needs its corners checked
+            // either: the new one has distinct corners (`b != d`, neither is `k`:
+            // `split_fan`; `w` and `g` are new), and the moved faces only have `k`
+            // replaced by the new `w`.
+            //
+            // With `then_rotate`, the rotation follows a level valid but for these counts,
+            // from which `rotate_vertex` argues (and adds `k`'s own check); the counts are
+            // checked after it.
             for w in q {
-                self.touch_check(w);
+                self.touched_valence.push(w);
             }
         }
         self.scratch = moved;
@@ -1499,6 +1521,33 @@ mod tests {
         // ring(2) -> ring(3)) is fine
         let r = split(ring(2), Form::BorderCount, 0, false, false, 0);
         m.refine(&r, &[], 1, true).unwrap();
+        assert!(all_valid(&m));
+    }
+
+    /// The same for `k` (no face moves) and for the new `w` (all do), at a border vertex
+    /// with 512 corners.
+    #[test]
+    fn a_split_past_the_valence_limit_at_k_or_w_is_refused() {
+        // 512 quads around border vertex 0, ring vertices 1..=1025
+        let mut m = LevelMesh::new(16);
+        for _ in 0..=1025 {
+            m.push_vertex([1000; 3]);
+        }
+        for j in 0..512 {
+            m.push_face([0, 1 + 2 * j, 2 + 2 * j, 3 + 2 * j]);
+        }
+        assert!(all_valid(&m));
+        let before = m.clone();
+        // a new quad on the border edge 0 -> 1: vertex 0 gets a 513th corner
+        let e = m.refine(&split(0, Form::BorderCount, 0, false, false, 0), &[], 1, true).unwrap_err();
+        assert!(matches!(e, RecordFault::Valence { vertex: 0, valence: 513, .. }), "{e:?}");
+        assert_eq!((&m.corners, &m.pos), (&before.corners, &before.pos));
+        // all 512 faces move to the new vertex 1026, which then has 513 corners
+        let e = m.refine(&split(0, Form::BorderCount, 512, false, false, 0), &[], 1, true).unwrap_err();
+        assert!(matches!(e, RecordFault::Valence { vertex: 1026, valence: 513, .. }), "{e:?}");
+        assert_eq!((&m.corners, &m.pos), (&before.corners, &before.pos));
+        // 511 of them: fine
+        m.refine(&split(0, Form::BorderCount, 511, false, false, 0), &[], 1, true).unwrap();
         assert!(all_valid(&m));
     }
 }
