@@ -77,7 +77,7 @@ impl Fan<'_> {
     }
 }
 
-/// Valences [`LevelMesh::check_vertex`] checks with bit masks (a power of two).
+/// Valences [`LevelMesh::check_fan`] checks with its scratch on the stack.
 const LANES: usize = 8;
 
 /// Corners a vertex slot holds inline.
@@ -133,16 +133,12 @@ pub(crate) struct LevelMesh {
     check_out: Vec<u32>,
     check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
-    /// The vertices a record's check looks at (see [`Self::touch_check`]).
+    /// The vertices a record's check looks at in full (see [`Self::touch_check`]).
     touched: Vec<u32>,
     /// Faces a record rewrote other than in ways that keep their corners distinct.
     touched_faces: Vec<u32>,
     /// Vertices of which a record's check looks at the valence only.
     touched_valence: Vec<u32>,
-    /// Per vertex, the `touch_gen` of the last record that put it in `touched`.
-    touch_mark: Vec<u32>,
-    /// Counts records (see `touch_mark`).
-    touch_gen: u32,
     /// A split's corners of `k` in list order (see [`Fan`]).
     fan: Vec<u32>,
     /// While `recording`, every change is appended to `journal`.
@@ -1233,31 +1229,22 @@ impl LevelMesh {
         Ok(())
     }
 
-    /// Puts `v` in `touched` unless the current record has put it there already.
+    /// Puts `v` in `touched` unless the current record has put it there already (a
+    /// record checks at most seven vertices in full: an edge rotation's six, or a vertex
+    /// rotation's centre).
     #[inline]
     fn touch_check(&mut self, v: u32) {
-        let i = v as usize;
-        if i >= self.touch_mark.len() {
-            // vertex ids are below the vertex count, itself within the reader's limits
-            self.touch_mark.resize((i + 1).max(2 * self.touch_mark.len()), 0);
-        }
-        if self.touch_mark[i] != self.touch_gen {
-            self.touch_mark[i] = self.touch_gen;
+        if !self.touched.contains(&v) {
             self.touched.push(v);
         }
     }
 
-    /// Starts the `touched` set of a new record.
+    /// Starts the checks of a new record.
     #[inline]
     fn touch_reset(&mut self) {
         self.touched.clear();
         self.touched_valence.clear();
         self.touched_faces.clear();
-        self.touch_gen = self.touch_gen.wrapping_add(1);
-        if self.touch_gen == 0 {
-            self.touch_mark.fill(0);
-            self.touch_gen = 1;
-        }
     }
 
     /// Checks that vertex `v` is valid (spec §12.1): it has 1 to `MAX_VALENCE` corners, its
