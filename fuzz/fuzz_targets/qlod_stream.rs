@@ -20,7 +20,7 @@ libfuzzer_sys::fuzz_target!(|data: &[u8]| {
     let file = fixed.as_deref().unwrap_or(file);
     let sel = sel & 0x7f;
     let mut s = LodStream::new();
-    let mut x = sel as u64 * 0x9e37_79b9_7f4a_7c15 | 1;
+    let mut x = (sel as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
     let mut at = 0;
     let mut ok = true;
     let mut pushes = 0u32;
