@@ -77,6 +77,9 @@ impl Fan<'_> {
     }
 }
 
+/// Valences [`LevelMesh::check_fan`] checks with its scratch on the stack.
+const LANES: usize = 8;
+
 /// Corners a vertex slot holds inline.
 const INLINE: usize = 7;
 
@@ -130,7 +133,12 @@ pub(crate) struct LevelMesh {
     check_out: Vec<u32>,
     check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
+    /// The vertices a record's check looks at in full (see [`Self::touch_check`]).
     touched: Vec<u32>,
+    /// Faces a record rewrote other than in ways that keep their corners distinct.
+    touched_faces: Vec<u32>,
+    /// Vertices of which a record's check looks at the valence only.
+    touched_valence: Vec<u32>,
     /// A split's corners of `k` in list order (see [`Fan`]).
     fan: Vec<u32>,
     /// While `recording`, every change is appended to `journal`.
@@ -796,10 +804,78 @@ impl LevelMesh {
         self.set_pos(k, kf);
         self.touch_v(k);
         if validate {
-            self.touched.extend_from_slice(&q);
-            for &c in &moved {
-                let f = c & !3;
-                self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
+            // Which vertices a split can make invalid (spec §12.3). The mesh before it is
+            // valid (the base is checked whole and every record after it checked), and
+            // validity (§12.1) is a property of each vertex's corners, their faces, and
+            // their faces' neighbour vertices. Let `W` be the walk (the corners renamed
+            // from `k` to the new `w`) and `q = (k, b, w, d)` the new face (with the new
+            // dangling `g` for a missing side). For a vertex `u` not in `q`:
+            //
+            // - `u` gains no corner and loses none: only corners of `k` change vertex and
+            //   the new face's corners are `q`. Its valence (at most 512, at least 1) and
+            //   the set of its faces are as before.
+            // - No face of `u` repeats a vertex: its faces are unchanged, or walk faces in
+            //   which `k` became `w`, a new vertex only in walk faces and the new face,
+            //   and each walk face held `k` once.
+            // - What can change is its neighbours: where `u` is `out(c)` or `in(c)` of a
+            //   walk corner `c`, one of its outgoing or incoming neighbours goes from `k`
+            //   to `w`. Draw each corner of `u` as an arc from its outgoing to its
+            //   incoming neighbour: `u` is valid exactly when those arcs have distinct
+            //   tails and distinct heads and form one path or one cycle (`next_around`
+            //   follows the arcs). Renaming the vertex `k` of the arcs keeps all of that
+            //   unless the two arcs through `k` (one ending, one starting there) are
+            //   renamed differently: `u` is a neighbour of `k` along an edge `k - u` with
+            //   one face in `W` and the other not. `W` is a chain of `k`'s fan
+            //   (`next_around` from `first`; a FaceCount walk that wraps does so across
+            //   `k`'s border, where no edge has two faces), so that edge is the outgoing
+            //   edge of `first` (`u = out(first)`, with `prev_around(first)` outside `W`)
+            //   or the incoming edge of `last` (`u = in(last)`, `next_around(last)`
+            //   outside `W`). Where such a face exists the form is FaceCount, FaceBorder
+            //   (at `first`) or BorderCount (at `last`: BorderCount starts on the border,
+            //   FaceBorder ends there), and then `u` is `b = out(first)` or
+            //   `d = in(last)` (§8.3): in `q`. An empty walk (Gap, and the dangling forms
+            //   with no face moving) renames nothing, a full walk around an interior `k`
+            //   has no such edge (and is refused anyway: there `b = d`).
+            //
+            // So a vertex not in `q` stays valid. Those in `q` change in ways that keep
+            // their arcs one path or one cycle (below; the arcs of the new face are, with
+            // the rotation `rot` not mattering, `b -> d` at `k`, `w -> k` at `b`,
+            // `d -> b` at `w` and `k -> w` at `d`), so all a split needs checked is their
+            // corner counts (one more for `b`, `w`, `d`; one more for `k` unless faces
+            // move). Write `k`'s fan as the chain or cycle `c_0, c_1, ..` of `next_around`
+            // (a border chain from the out-border `co` to the in-border corner `ci`),
+            // whose arcs run `out(c_0) -> in(c_0) = out(c_1) -> ..`; the walk is a run of
+            // it from `b = out(first)` to `d = in(last)` (for the FaceCount forms; across
+            // `k`'s border gap if it wraps), or the chain's end from `co` or to `ci`.
+            //
+            // - `k`: the walk's run of arcs, from `b` to `d`, is replaced by `b -> d`. For
+            //   a border side `b = in(ci)` (`d = out(co)`), or the new `g`, the new arc
+            //   instead extends `k`'s path at its end (start); `in(ci)` is no `out` of `k`
+            //   (it would give `ci` a `next_around`), nor `out(co)` an `in`. One path or
+            //   cycle again, the tails and heads distinct.
+            // - `w`: the walk's run (or its two pieces, if it wraps across the gap) plus
+            //   `d -> b`: a cycle, or one path when the walk starts at `co` or ends at
+            //   `ci` (then `b` or `d` is `g`, or new among the run's vertices as above).
+            // - `b = out(first)`: its arc `x -> k` in `first`'s face becomes `x -> w` and
+            //   the new `w -> k` follows: an arc subdivided at the new `w`. For a border
+            //   side `b = in(ci)` (face not moved), `w -> k` starts its path, which began
+            //   at `k` (`b` has no arc into `k`, which would be an edge `k -> b` of `k`).
+            //   The new `g` has the one arc `w -> k`.
+            // - `d = in(last)`: likewise `k -> z` becomes `k -> w -> z`; for a border
+            //   side `d = out(co)` its path, which ended at `k`, gains `k -> w`.
+            //
+            // (`b` and `d` keep their other arcs: `b` is in no other moved face next to
+            // `k`, the outgoing and incoming neighbours of `k` being distinct and the walk
+            // not covering `k`'s cycle, as then `b = d`.) No face needs its corners checked
+            // either: the new one has distinct corners (`b != d`, neither is `k`:
+            // `split_fan`; `w` and `g` are new), and the moved faces only have `k`
+            // replaced by the new `w`.
+            //
+            // With `then_rotate`, the rotation follows a level valid but for these counts,
+            // from which `rotate_vertex` argues (and adds `k`'s own check); the counts are
+            // checked after it.
+            for w in q {
+                self.touched_valence.push(w);
             }
         }
         self.scratch = moved;
@@ -890,13 +966,30 @@ impl LevelMesh {
             }
             self.reface(c / 4, q);
             if validate {
-                let f = c & !3;
-                self.touched.extend_from_slice(&self.corners[f as usize..f as usize + 4]);
+                // the new neighbour across the face's outgoing edge gained a corner
+                self.touched_valence.push(n[0]);
+                self.touched_faces.push(c / 4);
             }
         }
         if validate {
-            // the vertices that lost a corner are among the old corners, still in these faces
-            self.touched.push(v);
+            // Which vertices a rotation can make invalid (spec §12.3). Before it the level
+            // is valid around `v` and its ring (for a split's rotation, see `split`): `v`'s
+            // faces are `F_j = (v, s_j, t_j, s_(j+1))` around it (indices mod the valence,
+            // the `s_j` distinct), and un-rotating makes them `(v, t_j, s_(j+1), t_(j+1))`;
+            // no other face changes. `v` itself is checked. For another vertex `u`, draw
+            // each of its corners as an arc from its outgoing to its incoming neighbour;
+            // `u` is valid exactly when the arcs have distinct tails and distinct heads and
+            // form one path or one cycle, with 1 to 512 corners. Where `u` is some `s_j`,
+            // its arcs `t_j -> v -> t_(j-1)` (faces `F_j`, `F_(j-1)`) become one arc
+            // `t_j -> t_(j-1)`; where `u` is some `t_i`, its arc `s_(i+1) -> s_i` becomes
+            // `s_(i+1) -> v -> s_i`; its other arcs (faces without `v`, which never hold
+            // `v` either) stay. `u` is an `s` at most once, and a `t` at most once when
+            // `v`'s outgoing neighbours (now the `t_j`) are distinct, which `v`'s check
+            // proves. So the tails and heads stay distinct (`v` is one of them at most
+            // once before and after), and shortening or subdividing a path through `v`
+            // keeps one path or one cycle; `u` loses no corner below 1 (an `s` had two in
+            // `v`'s faces) and gains one per `t`: its valence is the one thing to check.
+            self.touch_check(v);
         }
         self.scratch2 = cs;
         self.rot_buf = new;
@@ -929,8 +1022,10 @@ impl LevelMesh {
             }
         }
         if validate {
-            self.touched.clear();
-            self.touched.extend_from_slice(&[a, b, c, d, e, f]);
+            for w in [a, b, c, d, e, f] {
+                self.touch_check(w);
+            }
+            self.touched_faces.extend_from_slice(&[face, cb / 4]);
         }
         Ok(())
     }
@@ -1073,7 +1168,9 @@ impl LevelMesh {
     /// mesh around the change; if not, the record is undone and the fault returned.
     pub fn refine(&mut self, r: &Record, moves: &[Move], step_n: i64, validate: bool) -> Result<(), RecordFault> {
         self.sync_lists();
-        self.touched.clear();
+        if validate {
+            self.touch_reset();
+        }
         match *r {
             Record::Moves { start, len } => {
                 return self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, 1)
@@ -1087,8 +1184,23 @@ impl LevelMesh {
                 self.coarsen(r, moves, step_n)?;
                 return Err(e);
             }
+            #[cfg(debug_assertions)]
+            self.debug_check_all();
         }
         Ok(())
+    }
+
+    /// In debug builds (tests, fuzzing), the proof that the vertices a record's check looks
+    /// at suffice (see `split` and `rotate_vertex`): on a small mesh, every vertex is valid.
+    #[cfg(debug_assertions)]
+    fn debug_check_all(&self) {
+        if self.vertex_count() <= 1024 {
+            for u in 0..self.vertex_count() {
+                if let Err(e) = self.check_vertex(u) {
+                    panic!("a record passed its check but left vertex {u} invalid: {e:?}");
+                }
+            }
+        }
     }
 
     /// Undoes one record (coarsening); the mesh must be the one the record produced.
@@ -1104,33 +1216,66 @@ impl LevelMesh {
         }
     }
 
+    /// Checks the vertices of `touched` (each once: see [`Self::touch_check`]).
     fn check_touched(&mut self) -> Result<(), RecordFault> {
-        let mut t = std::mem::take(&mut self.touched);
-        t.sort_unstable();
-        t.dedup();
-        let r = t.iter().try_for_each(|&v| self.check_vertex(v));
-        self.touched = t;
-        r
+        self.touched_faces.iter().try_for_each(|&f| self.check_face(f))?;
+        self.touched.iter().try_for_each(|&v| self.check_fan(v))?;
+        for &v in &self.touched_valence {
+            let n = self.slots[v as usize].n as usize;
+            if n > MAX_VALENCE {
+                return Err(RecordFault::Valence { vertex: v, valence: cs_len_u32(n), limit: MAX_VALENCE as u32 });
+            }
+        }
+        Ok(())
     }
 
-    /// Checks that vertex `v` is manifold (spec §12): it has 1 to `MAX_VALENCE` corners, its
+    /// Puts `v` in `touched` unless the current record has put it there already (a
+    /// record checks at most seven vertices in full: an edge rotation's six, or a vertex
+    /// rotation's centre).
+    #[inline]
+    fn touch_check(&mut self, v: u32) {
+        if !self.touched.contains(&v) {
+            self.touched.push(v);
+        }
+    }
+
+    /// Starts the checks of a new record.
+    #[inline]
+    fn touch_reset(&mut self) {
+        self.touched.clear();
+        self.touched_valence.clear();
+        self.touched_faces.clear();
+    }
+
+    /// Checks that vertex `v` is valid (spec §12.1): it has 1 to `MAX_VALENCE` corners, its
     /// faces do not repeat it or any other corner, its outgoing and incoming edges are all
     /// distinct, and walking from face to face around it visits every corner in one cycle
     /// (interior) or one chain (border).
-    pub fn check_vertex(&mut self, v: u32) -> Result<(), RecordFault> {
-        let mut cs = std::mem::take(&mut self.scratch);
-        let (mut outs, mut inns) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
-        self.corners_of(v, &mut cs);
-        let r = self.check_vertex_in(v, &cs, &mut outs, &mut inns);
-        self.scratch = cs;
-        (self.check_out, self.check_inn) = (outs, inns);
-        r
+    pub fn check_vertex(&self, v: u32) -> Result<(), RecordFault> {
+        for &c in self.list(v).iter().rev().take(MAX_VALENCE + 1) {
+            self.check_face(c / 4)?;
+        }
+        self.check_fan(v)
     }
 
-    /// The checks of [`Self::check_vertex`]; `succ` and `pred` are looked up among the
-    /// corners' neighbours gathered once into `outs` and `inns` (the same answers: the
-    /// neighbours are checked distinct first).
-    fn check_vertex_in(&self, v: u32, cs: &[u32], outs: &mut Vec<u32>, inns: &mut Vec<u32>) -> Result<(), RecordFault> {
+    /// Checks that face `f` has four distinct corners (spec §12.1, condition 2).
+    #[inline]
+    fn check_face(&self, f: u32) -> Result<(), RecordFault> {
+        let i = 4 * f as usize;
+        let Some(&[q0, q1, q2, q3]) = self.corners.get(i..i + 4) else {
+            return Err(RecordFault::NoSuchFace { face: f, count: self.face_count() });
+        };
+        if q0 == q1 || q0 == q2 || q0 == q3 || q1 == q2 || q1 == q3 || q2 == q3 {
+            return Err(repeated_corner(f, [q0, q1, q2, q3]));
+        }
+        Ok(())
+    }
+
+    /// [`Self::check_vertex`] but for its faces' corners being distinct: what a record's
+    /// check asks of a vertex whose faces are known distinct (the record checks the faces
+    /// it rewrites itself; the others are as in the valid level before it).
+    pub fn check_fan(&self, v: u32) -> Result<(), RecordFault> {
+        let cs = self.list(v);
         let n = cs.len();
         if n == 0 {
             return Err(RecordFault::NonManifold { vertex: v });
@@ -1138,49 +1283,93 @@ impl LevelMesh {
         if n > MAX_VALENCE {
             return Err(RecordFault::Valence { vertex: v, valence: cs_len_u32(n), limit: MAX_VALENCE as u32 });
         }
-        for &c in cs {
-            let q = self.face(c / 4);
-            for i in 0..4 {
-                for j in i + 1..4 {
-                    if q[i] == q[j] {
-                        return Err(RecordFault::RepeatedCorner { face: c / 4, vertex: q[i] });
-                    }
-                }
-            }
+        let ok = if n <= LANES {
+            let (mut o, mut i, mut seen) = ([NONE; LANES], [NONE; LANES], [false; LANES]);
+            self.fan_is_one(cs, &mut o[..n], &mut i[..n], &mut seen[..n])
+        } else {
+            let (mut o, mut i, mut seen) = (vec![NONE; n], vec![NONE; n], vec![false; n]);
+            self.fan_is_one(cs, &mut o, &mut i, &mut seen)
+        };
+        if ok {
+            Ok(())
+        } else {
+            Err(RecordFault::NonManifold { vertex: v })
         }
-        outs.clear();
-        inns.clear();
-        outs.extend(cs.iter().map(|&c| self.out(c)));
-        inns.extend(cs.iter().map(|&c| self.inn(c)));
-        for i in 0..n {
-            for j in i + 1..n {
-                if outs[i] == outs[j] || inns[i] == inns[j] {
-                    return Err(RecordFault::NonManifold { vertex: v });
-                }
-            }
-        }
-        // pred(i): the corner whose incoming edge starts where i's outgoing edge ends;
-        // succ(i): the corner whose outgoing edge ends where i's incoming edge starts
-        let succ = |i: usize| outs.iter().position(|&o| o == inns[i]);
-        let mut starts = (0..n).filter(|&i| !inns.contains(&outs[i]));
-        let border = starts.next();
-        if starts.next().is_some() {
-            return Err(RecordFault::NonManifold { vertex: v });
-        }
-        let first = border.unwrap_or(0);
-        let mut c = first;
-        for _ in 1..n {
-            match succ(c) {
-                Some(x) if x != first => c = x,
-                _ => return Err(RecordFault::NonManifold { vertex: v }),
-            }
-        }
-        let end = succ(c);
-        if (border.is_none() && end != Some(first)) || (border.is_some() && end.is_some()) {
-            return Err(RecordFault::NonManifold { vertex: v });
-        }
-        Ok(())
     }
+
+    /// Conditions 3 and 4 of spec §12.1 for the corners `cs` (in any order); `o`, `i` and
+    /// `seen` are scratch as long as `cs`.
+    ///
+    /// Each corner is an arc from its outgoing neighbour `o` to its incoming one `i`, and
+    /// `succ(a)` (next_around) is the corner whose `o` is `a`'s `i`. The conditions hold
+    /// exactly when the `i` are distinct and the arcs chain head to tail into one cycle
+    /// or one path through all corners: then the `o` are distinct too, being the `i` of
+    /// their predecessors on the chain plus, for a path, the first tail, which is no `i`
+    /// (and, conversely, a valid fan has unique successors, so the walks below take it).
+    /// The walk goes forwards from corner 0 (taking the first match) until it closes
+    /// (interior) or ends, then, if it ended, backwards from corner 0 to the path's start.
+    #[inline(always)]
+    fn fan_is_one(&self, cs: &[u32], o: &mut [u32], i: &mut [u32], seen: &mut [bool]) -> bool {
+        let n = cs.len();
+        let cn = &self.corners;
+        for ((&c, o), i) in cs.iter().zip(o.iter_mut()).zip(i.iter_mut()) {
+            match (cn.get(step(c, 1) as usize), cn.get(step(c, 3) as usize)) {
+                (Some(&a), Some(&b)) => (*o, *i) = (a, b),
+                _ => return false,
+            }
+        }
+        for a in 0..n {
+            let ia = i[a];
+            if i[a + 1..].contains(&ia) {
+                return false;
+            }
+        }
+        seen[0] = true;
+        let mut count = 1;
+        let mut c = 0;
+        loop {
+            let head = i[c];
+            match o.iter().position(|&x| x == head) {
+                Some(0) => return count == n,
+                Some(x) if !seen[x] => {
+                    seen[x] = true;
+                    count += 1;
+                    c = x;
+                }
+                Some(_) => return false,
+                None => break,
+            }
+        }
+        // a path: the part before corner 0
+        c = 0;
+        loop {
+            let tail = o[c];
+            match i.iter().position(|&x| x == tail) {
+                Some(x) if !seen[x] => {
+                    seen[x] = true;
+                    count += 1;
+                    c = x;
+                }
+                Some(_) => return false,
+                None => return count == n,
+            }
+        }
+    }
+}
+
+/// The fault of a face `q` (id `f`) with a repeated corner: the first repeated vertex.
+#[cold]
+fn repeated_corner(f: u32, q: [u32; 4]) -> RecordFault {
+    let mut vertex = q[0];
+    'found: for i in 0..4 {
+        for j in i + 1..4 {
+            if q[i] == q[j] {
+                vertex = q[i];
+                break 'found;
+            }
+        }
+    }
+    RecordFault::RepeatedCorner { face: f, vertex }
 }
 
 fn cs_len_u32(n: usize) -> u32 {
@@ -1189,8 +1378,163 @@ fn cs_len_u32(n: usize) -> u32 {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn change_is_compact() {
         assert_eq!(std::mem::size_of::<super::Change>(), 20);
+    }
+
+    /// An `n` by `n` grid of quads, every vertex at the same grid point.
+    fn grid(n: u32) -> LevelMesh {
+        let mut m = LevelMesh::new(16);
+        for _ in 0..(n + 1) * (n + 1) {
+            m.push_vertex([1000; 3]);
+        }
+        let v = |i: u32, j: u32| j * (n + 1) + i;
+        for j in 0..n {
+            for i in 0..n {
+                m.push_face([v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]);
+            }
+        }
+        m
+    }
+
+    fn all_valid(m: &LevelMesh) -> bool {
+        (0..m.vertex_count()).all(|v| m.check_vertex(v).is_ok())
+    }
+
+    fn split(k: u32, form: Form, sel: u32, side_exists: bool, then_rotate: bool, rot: u8) -> Record {
+        Record::Split(Split {
+            k,
+            form,
+            sel,
+            rot,
+            parity: 0,
+            then_rotate,
+            side_exists,
+            mode: PosMode::Keep,
+            r: [0; 3],
+            res: [0; 3],
+            dres: [0; 3],
+        })
+    }
+
+    /// The reduced checks of a record (spec §12.3: a split's new face, a rotation's centre
+    /// and its new neighbours' valences) accept exactly the records after which every
+    /// vertex is valid, over random walks through valid meshes made of random records.
+    #[test]
+    fn reduced_checks_agree_with_checking_every_vertex() {
+        let mut x = 0x9E37_79B9_7F4A_7C15u64;
+        let mut rnd = |n: u32| {
+            x = x.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((x >> 33) % n.max(1) as u64) as u32
+        };
+        let (mut accepted, mut refused) = (0, 0);
+        for walk in 0..40 {
+            let mut m = grid(1 + walk % 5);
+            assert!(all_valid(&m));
+            for _ in 0..3000 {
+                if m.vertex_count() > 400 {
+                    break;
+                }
+                let (nv, nf) = (m.vertex_count(), m.face_count());
+                let r = match rnd(10) {
+                    0 => Record::VertexRotation { v: rnd(nv) },
+                    1 => Record::EdgeRotation {
+                        face: rnd(nf),
+                        corner: rnd(4) as u8,
+                        spin: if rnd(2) == 0 { Spin::Ccw } else { Spin::Cw },
+                    },
+                    _ => {
+                        let k = rnd(nv);
+                        let val = m.corners_of_count(k);
+                        let form = [Form::FaceCount, Form::BorderCount, Form::FaceBorder, Form::Gap][rnd(4) as usize];
+                        let sel = match form {
+                            Form::FaceCount => rnd((val + 1) * (val + 1) + 2),
+                            Form::Gap => 0,
+                            _ => rnd(val + 2),
+                        };
+                        let side = form.border_side() && rnd(2) == 0;
+                        split(k, form, sel, side, rnd(3) == 0, rnd(4) as u8)
+                    }
+                };
+                let mut checked = m.clone();
+                let got = checked.refine(&r, &[], 1, true);
+                let mut plain = m.clone();
+                match plain.refine(&r, &[], 1, false) {
+                    Err(_) => assert!(got.is_err(), "{r:?} applies only when checked"),
+                    Ok(()) => {
+                        let valid = all_valid(&plain);
+                        assert_eq!(got.is_ok(), valid, "{r:?}: checked {got:?}, every vertex valid: {valid}");
+                        if valid {
+                            assert_eq!((&checked.corners, &checked.pos), (&plain.corners, &plain.pos));
+                            m = checked;
+                            accepted += 1;
+                        } else {
+                            refused += 1;
+                        }
+                    }
+                }
+            }
+        }
+        // the walks must exercise both outcomes
+        eprintln!("accepted {accepted}, refused after applying {refused}");
+        assert!(accepted > 5000 && refused > 500, "accepted {accepted}, refused {refused}");
+    }
+
+    /// A split whose new face would give `d` a 513th corner is refused, and undone.
+    #[test]
+    fn a_split_past_the_valence_limit_at_d_is_refused() {
+        // 512 quads around vertex 0, ring vertices 1..=1024
+        let mut m = LevelMesh::new(16);
+        for _ in 0..=1024 {
+            m.push_vertex([1000; 3]);
+        }
+        let ring = |i: u32| 1 + i % 1024;
+        for j in 0..512 {
+            m.push_face([0, ring(2 * j), ring(2 * j + 1), ring(2 * j + 2)]);
+        }
+        assert!(all_valid(&m));
+        assert_eq!(m.corners_of_count(0), 512);
+        // k = ring(0) has the corners of faces 0 (first by id) and 511; FaceCount j = 0,
+        // count 1 moves face 0: b = out(first) = ring(1), d = in(first) = vertex 0
+        let before = m.clone();
+        let r = split(ring(0), Form::FaceCount, 1, false, false, 0);
+        let e = m.refine(&r, &[], 1, true).unwrap_err();
+        assert!(matches!(e, RecordFault::Valence { vertex: 0, valence: 513, .. }), "{e:?}");
+        assert_eq!((&m.corners, &m.pos), (&before.corners, &before.pos));
+        // a split there that leaves vertex 0 alone (a new quad hanging on the border edge
+        // ring(2) -> ring(3)) is fine
+        let r = split(ring(2), Form::BorderCount, 0, false, false, 0);
+        m.refine(&r, &[], 1, true).unwrap();
+        assert!(all_valid(&m));
+    }
+
+    /// The same for `k` (no face moves) and for the new `w` (all do), at a border vertex
+    /// with 512 corners.
+    #[test]
+    fn a_split_past_the_valence_limit_at_k_or_w_is_refused() {
+        // 512 quads around border vertex 0, ring vertices 1..=1025
+        let mut m = LevelMesh::new(16);
+        for _ in 0..=1025 {
+            m.push_vertex([1000; 3]);
+        }
+        for j in 0..512 {
+            m.push_face([0, 1 + 2 * j, 2 + 2 * j, 3 + 2 * j]);
+        }
+        assert!(all_valid(&m));
+        let before = m.clone();
+        // a new quad on the border edge 0 -> 1: vertex 0 gets a 513th corner
+        let e = m.refine(&split(0, Form::BorderCount, 0, false, false, 0), &[], 1, true).unwrap_err();
+        assert!(matches!(e, RecordFault::Valence { vertex: 0, valence: 513, .. }), "{e:?}");
+        assert_eq!((&m.corners, &m.pos), (&before.corners, &before.pos));
+        // all 512 faces move to the new vertex 1026, which then has 513 corners
+        let e = m.refine(&split(0, Form::BorderCount, 512, false, false, 0), &[], 1, true).unwrap_err();
+        assert!(matches!(e, RecordFault::Valence { vertex: 1026, valence: 513, .. }), "{e:?}");
+        assert_eq!((&m.corners, &m.pos), (&before.corners, &before.pos));
+        // 511 of them: fine
+        m.refine(&split(0, Form::BorderCount, 511, false, false, 0), &[], 1, true).unwrap();
+        assert!(all_valid(&m));
     }
 }
