@@ -17,6 +17,12 @@
 //! 4 5 6 7 4
 //! ```
 //!
+//! The simplifier enforces a line while the mesh can follow it: once the line (between its
+//! corners) is shorter than `feature_min_length_rel_mu` (default 2) current edge lengths, it
+//! retires and its corners are released (`Options::feature_min_length_rel_mu`); borders
+//! never retire. Without this, short lines of scans and coarse cages pin short edges and,
+//! on a coarse cage, can leave no legal collapse long before the target.
+//!
 //! **Density maps** (Sec. 4.1) give the prescribed ratio `lambda` between the local edge
 //! length and the mean edge length: `lambda = 0.5` asks for edges half as long as average.
 //! [`Density::normalized`] rescales a map so that the area-weighted mean of `1 / lambda^2`

@@ -12,6 +12,9 @@
 //! Vertices stay on the reference surface (the original triangle mesh, or `M0`
 //! triangulated): smoothing moves them in 3D and projects them back by a warm-started local
 //! walk. Border vertices slide along the border; border corners (sharp turns) stay put.
+//! Feature lines (Sec. 4.2, [`crate::features`]) are enforced the same way, and attract the
+//! free vertices near them; a vertex on a line never slides onto its neighbour nor folds a
+//! quad over the line.
 //! Every change is reported to an [`OpSink`](crate::oplog::OpSink), from which the
 //! whole history can be replayed in both directions.
 //!
