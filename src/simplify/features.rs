@@ -107,9 +107,9 @@ impl Simplifier {
 impl Simplifier {
     /// Retires the feature lines now shorter than `feature_min_length_rel_mu * mu`
     /// ([`Curves::retire_shorter_than`](super::reference::Curves::retire_shorter_than)):
-    /// their vertices become free (or move to a live line through them), the corners only
-    /// they made are released (unless they carry a doublet), and the collapses around those
-    /// vertices are queued again.
+    /// their vertices become free, the corners only they made are released (unless they
+    /// carry a doublet; a released corner moves to a live line through it if there is one),
+    /// and the collapses around those vertices are queued again.
     /// Returns whether any line retired.
     pub(crate) fn retire_features(&mut self) -> bool {
         if !self.curves.has_attractors()
@@ -124,11 +124,10 @@ impl Simplifier {
             }
             let p = self.m.pos[v as usize];
             let now = match self.cons[v as usize] {
+                // a curve vertex lies inside its line, where no other line passes (lines meet
+                // at corners); if one crosses there, attraction snaps the vertex back onto it
                 Constraint::Curve(s) if !self.curves.live(self.curves.curve_of[s as usize]) => {
-                    match self.curves.live_segment_near(p, tol) {
-                        Some((_, s)) => Constraint::Curve(s),
-                        None => Constraint::Free(self.reference.nearest(p).1),
-                    }
+                    Constraint::Free(self.reference.nearest(p).1)
                 }
                 Constraint::Pinned => match self.curves.corner_index_near(p, tol) {
                     // a doublet at a corner (Fig. 4) is kept while the corner is pinned, and
