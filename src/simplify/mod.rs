@@ -44,7 +44,9 @@ use crate::oplog::NullSink;
 /// When to stop simplifying.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Target {
-    /// Stop at this many quads (or fewer, if cleaning removed one more).
+    /// Stop at this many quads, or a few fewer: the doublet removals that follow the last
+    /// collapse can take several quads at once where a thin part folds up (the knight at
+    /// 1/7: 64 for 71).
     Quads(usize),
     /// Stop at this fraction of the input quad count (0 < ratio <= 1).
     Ratio(f64),
