@@ -239,7 +239,12 @@ impl Simplifier {
         self.area = a;
         // (counts as the first step since the refresh)
         self.since_area = 1;
-        self.mu = (self.area / self.m.quad_count().max(1) as f64).sqrt();
+        self.mu = self.mu_of_area();
+    }
+
+    /// `sqrt(area / quads)` with the last refreshed area.
+    fn mu_of_area(&self) -> f64 {
+        (self.area / self.m.quad_count().max(1) as f64).sqrt()
     }
 
     /// `mu = sqrt(Area(M_i) / |M_i|)` (Eq. 2), with the area refreshed every 5% of quads
@@ -251,7 +256,7 @@ impl Simplifier {
             self.update_area();
             return true;
         }
-        self.mu = (self.area / self.m.quad_count().max(1) as f64).sqrt();
+        self.mu = self.mu_of_area();
         false
     }
 

@@ -249,15 +249,6 @@ impl Curves {
         }
         (q, s)
     }
-
-    /// The corner nearest to `p` within `tol`, if any.
-    pub fn corner_near(&self, p: DVec3, tol: f64) -> Option<DVec3> {
-        self.corners
-            .iter()
-            .copied()
-            .filter(|c| c.distance_squared(p) <= tol * tol)
-            .min_by(|a, b| a.distance_squared(p).total_cmp(&b.distance_squared(p)))
-    }
 }
 
 /// A triangle prepared for the test "does the orthogonal projection of `p` onto the

@@ -103,7 +103,7 @@ impl Simplifier {
         let cons: Vec<Constraint> = (0..m.vertex_slots() as u32)
             .map(|v| {
                 let p = m.pos[v as usize];
-                if curves.corner_near(p, on).is_some() {
+                if curves.corner_index_near(p, on).is_some() {
                     return Constraint::Pinned;
                 }
                 // border vertices are on a border curve by construction; any vertex lying

@@ -246,8 +246,9 @@ impl WorkMesh {
             (0..4).filter(|&i| (p[(i + 1) % 4] - p[i]).cross(p[(i + 3) % 4] - p[i]).dot(n) <= 0.0).count()
         };
         self.outgoing(v).any(|h| {
-            let q = self.quad(face_of(h)).map(|u| self.pos[u as usize]);
-            let moved = self.quad(face_of(h)).map(|u| if u == v { to } else { self.pos[u as usize] });
+            let corners = self.quad(face_of(h));
+            let q = corners.map(|u| self.pos[u as usize]);
+            let moved = corners.map(|u| if u == v { to } else { self.pos[u as usize] });
             folded(moved) > folded(q)
         })
     }
