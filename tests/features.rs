@@ -196,14 +196,7 @@ fn a_short_line_is_released_once_the_mesh_is_coarser_than_it() {
 /// retired, no collapse was legal below 88 quads; now 1/7 of the input is reached.
 #[test]
 fn a_coarse_cage_full_of_creases_still_reaches_its_target() {
-    let Some(path) = common::shared_mesh("spot_control.obj") else {
-        println!("skipped: ../shared/data/meshes/spot_control.obj not present");
-        return;
-    };
-    let poly = quadlod::io::read_mesh(&path).unwrap();
-    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
-    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("a mixed polygon mesh is triangulated") };
-    let m0 = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    let Some((_, tri, m0)) = common::shared_tri_quads("spot_control.obj") else { return };
     let target = m0.quad_count() / 7;
     let out = simplify(&m0, Some(&tri), Options::default(), &Guides::default(), target);
     assert!(out.quad_count() <= target && out.quad_count() + 4 >= target, "{} for {target}", out.quad_count());
@@ -214,14 +207,7 @@ fn a_coarse_cage_full_of_creases_still_reaches_its_target() {
 /// quads lying along a crease used to fold over it, keeping their vector area.)
 #[test]
 fn fandisk_keeps_its_creases_without_flipped_faces() {
-    let Some(path) = common::shared_mesh("fandisk.obj") else {
-        println!("skipped: ../shared/data/meshes/fandisk.obj not present");
-        return;
-    };
-    let poly = quadlod::io::read_mesh(&path).unwrap();
-    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
-    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("fandisk is a triangle mesh") };
-    let m0 = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    let Some((poly, tri, m0)) = common::shared_tri_quads("fandisk.obj") else { return };
     let creases = crease_segments(&poly, 60.0);
     let diag = m0.bbox_diagonal();
     // (without the per-step invariant checks of `simplify`, which make this minutes long)

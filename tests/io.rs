@@ -1,6 +1,7 @@
 //! Readers and writers on committed fixtures, the malformed corpus, round trips, random
 //! mutations, the shared real meshes, and the `convert` command.
 
+use crate::common::shared_meshes;
 use proptest::prelude::*;
 use quadlod::io::{self, Format, PlyEncoding, Precision, ReadErrorKind, WriteOptions};
 use quadlod::{validate, MeshError, PolyMesh, RepairOptions};
@@ -391,11 +392,6 @@ const MANIFEST: &[ManifestRow] = &[
     ("woody.obj", 694, 1_267, &[(3, 1_267)]),
     ("beetle.obj", 1_148, 2_053, &[(3, 2_053)]),
 ];
-
-pub fn shared_meshes() -> Option<PathBuf> {
-    let dir = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes"));
-    dir.is_dir().then(|| dir.to_path_buf())
-}
 
 #[test]
 fn shared_meshes_match_the_manifest_and_validate() {

@@ -13,8 +13,6 @@ use shapes::Rng;
 use std::collections::HashSet;
 use std::path::Path;
 
-const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes");
-
 /// The option sets every shape is converted with: the default, the paper's method (no
 /// augmenting paths: everything step 1's greedy leaves is crawled) and a tiny budget.
 fn option_sets() -> [Options; 3] {
@@ -261,11 +259,10 @@ fn read_shared(path: &Path) -> Result<TriMesh, String> {
 
 #[test]
 fn shared_meshes() {
-    let dir = Path::new(SHARED);
-    if !dir.is_dir() {
-        println!("quadrangulate::shared_meshes: {SHARED} is absent, skipped");
+    let Some(dir) = crate::common::shared_meshes() else {
+        println!("quadrangulate::shared_meshes: ../shared/data/meshes is absent, skipped");
         return;
-    }
+    };
     let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).collect();
     files.retain(|p| matches!(p.extension().and_then(|e| e.to_str()), Some("obj" | "off" | "ply")));
     files.sort();

@@ -144,24 +144,12 @@ fn border_corners_stay_and_border_stays_on_the_border() {
     }
 }
 
-/// The shared bunny's triangles and their quads.
-fn bunny_quads(path: &std::path::Path) -> (QuadMesh, quadlod::TriMesh) {
-    let poly = quadlod::io::read_mesh(path).unwrap();
-    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
-    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("bunny is a triangle mesh") };
-    (quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh, tri)
-}
-
 /// The bunny's five holes are shorter than one edge at 40 quads: their border vertices slide
 /// along them toward the pinned corners, but never onto them (a zero-length edge would make
 /// a degenerate quad; this happened before the guard of `MIN_EDGE_REL_MU`).
 #[test]
 fn bunny_at_40_quads_has_no_degenerate_edge() {
-    let Some(path) = common::shared_mesh("bunny.obj") else {
-        println!("skipped: ../shared/data/meshes/bunny.obj not present");
-        return;
-    };
-    let (m0, tri) = bunny_quads(&path);
+    let Some((_, tri, m0)) = common::shared_tri_quads("bunny.obj") else { return };
     let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
     s.run(Target::Quads(40), &mut quadlod::oplog::NullSink, None);
     let out = s.mesh();
@@ -177,11 +165,7 @@ fn bunny_at_40_quads_has_no_degenerate_edge() {
 
 #[test]
 fn bunny_meets_the_paper_at_5k_quads() {
-    let Some(path) = common::shared_mesh("bunny.obj") else {
-        println!("skipped: ../shared/data/meshes/bunny.obj not present");
-        return;
-    };
-    let (m0, tri) = bunny_quads(&path);
+    let Some((_, tri, m0)) = common::shared_tri_quads("bunny.obj") else { return };
     let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
     s.run(Target::Quads(5000), &mut quadlod::oplog::NullSink, None);
     let out = s.mesh();

@@ -1,6 +1,7 @@
 //! `validate` on fixtures, real meshes and randomly damaged grids.
 
-use crate::io::{data, shared_meshes};
+use crate::common::shared_meshes;
+use crate::io::data;
 use proptest::prelude::*;
 use quadlod::mesh::INVALID;
 use quadlod::{io as qio, validate, PolyMesh, RepairOptions, ValidMesh, Validated};

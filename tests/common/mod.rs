@@ -151,8 +151,29 @@ pub fn wavy(n: u32, jitter: f64) -> QuadMesh {
 
 /// Path of a mesh in the shared data set, if the data set is present.
 pub fn shared_mesh(name: &str) -> Option<std::path::PathBuf> {
-    let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/data/meshes").join(name);
+    let p = shared_meshes()?.join(name);
     p.exists().then_some(p)
+}
+
+/// `../shared/data/meshes`, if present.
+pub fn shared_meshes() -> Option<std::path::PathBuf> {
+    let dir = std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes"));
+    dir.is_dir().then(|| dir.to_path_buf())
+}
+
+/// A shared triangle mesh (mixed polygons are triangulated by validation) as read, as
+/// validated triangles, and as the quads of the tri-to-quad conversion; `None`, after
+/// printing that the test is skipped, when `../shared/data/meshes` does not hold it.
+pub fn shared_tri_quads(name: &str) -> Option<(quadlod::PolyMesh, quadlod::TriMesh, QuadMesh)> {
+    let Some(path) = shared_mesh(name) else {
+        println!("skipped: ../shared/data/meshes/{name} not present");
+        return None;
+    };
+    let poly = quadlod::io::read_mesh(&path).unwrap();
+    let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
+    let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("{name} is not a triangle mesh") };
+    let quads = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    Some((poly, tri, quads))
 }
 
 /// A "pillow" (paper Fig. 4): two `n` x `n` grids sewn along their border and inflated; its
