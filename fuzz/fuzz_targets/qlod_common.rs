@@ -87,39 +87,10 @@ pub fn walk(lod: &mut Lod, seed: u64) {
 /// checksums: the index, the level table, the base mesh, zstd and the records (small chunks
 /// are mostly stored as zstd literals, so a mutated literal is a mutated record).
 pub fn fix_crcs(bytes: &[u8]) -> Option<Vec<u8>> {
-    use quadlod::format::crc32;
-    let le32 = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
     if bytes.len() < 84 || bytes[..4] != *b"QLOD" {
         return None;
     }
     let mut b = bytes.to_vec();
-    let c = crc32(&b[..80]);
-    b[80..84].copy_from_slice(&c.to_le_bytes());
-    let mut at = (le32(&b, 8) as usize).max(84);
-    let mut secs = Vec::new();
-    while at.checked_add(24).is_some_and(|e| e <= b.len()) {
-        let kind = le32(&b, at);
-        let len = u64::from_le_bytes(b[at + 8..at + 16].try_into().unwrap());
-        let Some(end) = (at as u64 + 24).checked_add(len).filter(|&e| e <= b.len() as u64) else { break };
-        secs.push((at, kind, at + 24, end as usize));
-        at = end as usize;
-    }
-    let chunks = secs.iter().find(|s| s.1 == 4).map(|s| (s.2, s.3));
-    if let (Some(&(_, _, ia, ie)), Some((ca, ce))) = (secs.iter().find(|s| s.1 == 1), chunks) {
-        for e in (ia..ie).step_by(36).filter(|e| e + 36 <= ie) {
-            let off = u64::from_le_bytes(b[e..e + 8].try_into().unwrap());
-            let len = le32(&b, e + 8) as u64;
-            if let Some(end) = off.checked_add(len).filter(|&x| x <= (ce - ca) as u64) {
-                let c = crc32(&b[ca + off as usize..ca + end as usize]);
-                b[e + 32..e + 36].copy_from_slice(&c.to_le_bytes());
-            }
-        }
-    }
-    for &(sh, kind, a, e) in &secs {
-        if kind != 4 {
-            let c = crc32(&b[a..e]);
-            b[sh + 16..sh + 20].copy_from_slice(&c.to_le_bytes());
-        }
-    }
+    quadlod::format::reseal_checksums(&mut b);
     (b != bytes).then_some(b)
 }

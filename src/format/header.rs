@@ -29,6 +29,52 @@ pub const SECTION_CHUNKS: u32 = 4;
 /// Section flag: a reader that does not know the kind skips the section.
 pub const SECTION_OPTIONAL: u32 = 1;
 
+/// Recomputes every checksum of a possibly damaged file `b` as far as its structure
+/// allows: the header's, each chunk's in the index, and each section's (the chunks section
+/// has none of its own). For tests and fuzzing, so that mutations get past the checksums to
+/// the code behind them; a valid file is left as it is.
+#[doc(hidden)]
+pub fn reseal_checksums(b: &mut [u8]) {
+    let le32 = |b: &[u8], at: usize| u32::from_le_bytes(b[at..at + 4].try_into().unwrap());
+    let put32 = |b: &mut [u8], at: usize, v: u32| b[at..at + 4].copy_from_slice(&v.to_le_bytes());
+    let crc_at = HEADER_LEN as usize - 4;
+    if b.len() >= HEADER_LEN as usize {
+        let c = crc32(&b[..crc_at]);
+        put32(b, crc_at, c);
+    }
+    if b.len() < 12 {
+        return;
+    }
+    // (section header offset, kind, payload start, payload end)
+    let mut at = (le32(b, 8) as usize).max(HEADER_LEN as usize);
+    let mut secs = Vec::new();
+    while at.checked_add(SECTION_HEADER_LEN).is_some_and(|e| e <= b.len()) {
+        let kind = le32(b, at);
+        let len = u64::from_le_bytes(b[at + 8..at + 16].try_into().unwrap());
+        let start = at + SECTION_HEADER_LEN;
+        let Some(end) = (start as u64).checked_add(len).filter(|&e| e <= b.len() as u64) else { break };
+        secs.push((at, kind, start, end as usize));
+        at = end as usize;
+    }
+    let chunks = secs.iter().find(|s| s.1 == SECTION_CHUNKS).map(|s| (s.2, s.3));
+    if let (Some(&(_, _, ia, ie)), Some((ca, ce))) = (secs.iter().find(|s| s.1 == SECTION_INDEX), chunks) {
+        for e in (ia..ie).step_by(INDEX_ENTRY_LEN).filter(|e| e + INDEX_ENTRY_LEN <= ie) {
+            let off = u64::from_le_bytes(b[e..e + 8].try_into().unwrap());
+            let len = le32(b, e + 8) as u64;
+            if let Some(end) = off.checked_add(len).filter(|&x| x <= (ce - ca) as u64) {
+                let c = crc32(&b[ca + off as usize..ca + end as usize]);
+                put32(b, e + INDEX_ENTRY_LEN - 4, c);
+            }
+        }
+    }
+    for &(sh, kind, a, e) in &secs {
+        if kind != SECTION_CHUNKS {
+            let c = crc32(&b[a..e]);
+            put32(b, sh + 16, c);
+        }
+    }
+}
+
 /// Bounds a reader enforces before it allocates or works (spec §12.4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct DecodeLimits {

@@ -44,7 +44,7 @@ mod writer;
 
 pub use bytes::crc32;
 pub use error::{BakeError, DecodeError, DecodeErrorKind, RecordFault};
-pub use header::{ChunkEntry, DecodeLimits, Header, MAGIC, VERSION_MAJOR, VERSION_MINOR};
+pub use header::{reseal_checksums, ChunkEntry, DecodeLimits, Header, MAGIC, VERSION_MAJOR, VERSION_MINOR};
 pub use quant::{coarse_step, Quant};
 
 use crate::mesh::{QuadMesh, TriMesh};

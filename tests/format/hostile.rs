@@ -10,7 +10,7 @@
 
 use super::vectors::vectors_gen::DIR;
 use proptest::prelude::*;
-use quadlod::format::{crc32, DecodeError, DecodeErrorKind, DecodeLimits, RecordFault};
+use quadlod::format::{crc32, reseal_checksums, DecodeError, DecodeErrorKind, DecodeLimits, RecordFault};
 use quadlod::lod::{Lod, LodStream};
 
 fn vector(name: &str) -> Vec<u8> {
@@ -137,41 +137,6 @@ fn fix_header_crc(b: &mut [u8]) {
     if b.len() >= 84 {
         let c = crc32(&b[..80]);
         put32(b, 80, c);
-    }
-}
-
-/// Recomputes every checksum of a possibly damaged file as far as its structure allows:
-/// the header's, each chunk's in the index, and each section's.
-fn fix_crcs(b: &mut [u8]) {
-    fix_header_crc(b);
-    if b.len() < 12 {
-        return;
-    }
-    let mut at = (le32(b, 8) as usize).max(84);
-    let mut secs = Vec::new();
-    while at.checked_add(24).is_some_and(|e| e <= b.len()) {
-        let kind = le32(b, at);
-        let len = u64::from_le_bytes(b[at + 8..at + 16].try_into().unwrap());
-        let Some(end) = (at as u64 + 24).checked_add(len).filter(|&e| e <= b.len() as u64) else { break };
-        secs.push((at, kind, at + 24, end as usize));
-        at = end as usize;
-    }
-    let chunks = secs.iter().find(|s| s.1 == 4).map(|s| (s.2, s.3));
-    if let (Some(&(_, _, ia, ie)), Some((ca, ce))) = (secs.iter().find(|s| s.1 == 1), chunks) {
-        for e in (ia..ie).step_by(36).filter(|e| e + 36 <= ie) {
-            let off = u64::from_le_bytes(b[e..e + 8].try_into().unwrap());
-            let len = le32(b, e + 8) as u64;
-            if let Some(end) = off.checked_add(len).filter(|&x| x <= (ce - ca) as u64) {
-                let c = crc32(&b[ca + off as usize..ca + end as usize]);
-                put32(b, e + 32, c);
-            }
-        }
-    }
-    for &(sh, kind, a, e) in &secs {
-        if kind != 4 {
-            let c = crc32(&b[a..e]);
-            put32(b, sh + 16, c);
-        }
     }
 }
 
@@ -380,8 +345,8 @@ fn rebuilding_a_vector_from_the_spec_gives_its_bytes() {
             assert_eq!(recs.last().unwrap().end, raw.len());
         }
         let mut g = b.clone();
-        fix_crcs(&mut g);
-        assert!(g == b, "{name}: fix_crcs changed a valid file");
+        reseal_checksums(&mut g);
+        assert!(g == b, "{name}: reseal_checksums changed a valid file");
         both(&b, 7).unwrap();
     }
 }
@@ -584,7 +549,7 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
     for n in [u32::MAX, 1 << 28, 46] {
         let mut m = b.clone();
         put32(&mut m, base_at, n);
-        fix_crcs(&mut m);
+        reseal_checksums(&mut m);
         let k = kind(run(&m, 1));
         assert!(
             matches!(k, K::OutOfRange { what: "base decompressed length", .. } | K::Decompress { .. }),
@@ -593,7 +558,7 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
     }
     let mut m = b.clone();
     put32(&mut m, base_at, 20);
-    fix_crcs(&mut m);
+    reseal_checksums(&mut m);
     assert!(matches!(kind(run(&m, 1)), K::Mismatch { what: "base decompressed length (minimum)", .. }));
     // a tiny file claiming a base of 2^24 quads is refused before the mesh is reserved
     let mut f = File::parse(&b);
@@ -610,7 +575,7 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
     let (_, index_at, _) = secs[0];
     let mut m = b.clone();
     put32(&mut m, index_at + 12, 1 << 28);
-    fix_crcs(&mut m);
+    reseal_checksums(&mut m);
     let k = kind(run(&m, 1));
     assert!(matches!(k, K::Decompress { ref detail, .. } if detail.contains("declares")), "{k:?}");
 }
@@ -652,7 +617,7 @@ fn chunk_tables_out_of_order_or_past_the_end_are_refused() {
     for (what, f) in cases {
         let mut m = b.clone();
         f(&mut m);
-        fix_crcs(&mut m);
+        reseal_checksums(&mut m);
         let k = kind(both(&m, 3));
         assert!(
             matches!(
@@ -1051,7 +1016,7 @@ proptest! {
                     apply(&mut m, x);
                 }
                 if target == 1 {
-                    fix_crcs(&mut m);
+                    reseal_checksums(&mut m);
                 }
                 m
             }
