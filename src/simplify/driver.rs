@@ -58,6 +58,12 @@ pub struct Simplifier {
     pub(crate) rq_refused: Vec<bool>,
     pub(crate) mark: Vec<u8>,
     pub(crate) dirty: Vec<u32>,
+    /// The marks of `dirty`, taken by [`Self::refresh_queues`] (a buffer kept for reuse).
+    pub(crate) dirty_kinds: Vec<u8>,
+    /// Per collapse and rotation id: the [`Self::refresh_queues`] call that last evaluated it.
+    pub(crate) cq_seen: Vec<u32>,
+    pub(crate) rq_seen: Vec<u32>,
+    pub(crate) refresh_epoch: u32,
     pub(crate) sched: Vec<u32>,
     pub(crate) seen: Vec<u32>,
     pub(crate) stamp: u32,
@@ -412,46 +418,92 @@ impl Simplifier {
     }
 
     /// Re-prioritizes the candidates around every vertex marked since the last call.
+    ///
+    /// An element next to several marked vertices (an edge whose two ends both moved, a
+    /// diagonal of two moved corners) is evaluated once per call: its key depends only on
+    /// the current mesh, so a second evaluation could not change the queues. The vertices
+    /// are visited strongest mark first (topology, then a big move, then a move), so the
+    /// first visit of an element is made with the strongest `force` and `rotations` of all
+    /// its visits, and skipping the later ones gives the same queues as making them.
     fn refresh_queues(&mut self) {
-        let dirty = std::mem::take(&mut self.dirty);
-        for &v in &dirty {
-            let kind = std::mem::take(&mut self.mark[v as usize]);
-            if !self.m.vertex_alive(v) {
-                continue;
+        let mut dirty = std::mem::take(&mut self.dirty);
+        let mut kinds = std::mem::take(&mut self.dirty_kinds);
+        kinds.clear();
+        kinds.extend(dirty.iter().map(|&v| std::mem::take(&mut self.mark[v as usize])));
+        self.refresh_epoch = self.refresh_epoch.wrapping_add(1);
+        if self.refresh_epoch == 0 {
+            // (after 2^32 calls: stamps of the first epoch could read as current)
+            self.cq_seen.fill(0);
+            self.rq_seen.fill(0);
+            self.refresh_epoch = 1;
+        }
+        let class = |kind: u8| {
+            if kind & TOPO != 0 {
+                0
+            } else if kind & BIG_MOVE != 0 {
+                1
+            } else {
+                2
             }
-            let force = kind & TOPO != 0;
-            let rotations = kind & (TOPO | BIG_MOVE) != 0;
-            let mut fan = std::mem::take(&mut self.fan_buf);
-            fan.clear();
-            fan.extend(self.m.outgoing(v));
-            for &h in &fan {
-                let f = face_of(h);
-                self.push_collapse(CollapseElem::Diagonal(f, (h & 3) % 2), force);
-                let t = self.m.twin(h);
-                if t != INVALID {
-                    let c = h.min(t);
-                    self.push_collapse(CollapseElem::Edge(c), force);
-                    if rotations {
-                        for s in [Spin::Ccw, Spin::Cw] {
-                            self.push_rotate(RotateElem::Edge(c, s), force);
-                        }
-                    }
-                } else {
-                    self.push_collapse(CollapseElem::Edge(h), force);
+        };
+        for pass in 0..3 {
+            for (&v, &kind) in dirty.iter().zip(&kinds) {
+                if class(kind) != pass || !self.m.vertex_alive(v) {
+                    continue;
                 }
-                // the border edge arriving at v (the last fan face's previous half-edge)
-                let p = super::work::prev(h);
-                if self.m.twin(p) == INVALID {
-                    self.push_collapse(CollapseElem::Edge(p), force);
-                }
-            }
-            self.fan_buf = fan;
-            if rotations {
-                self.push_rotate(RotateElem::Vertex(v), force);
+                self.refresh_around(v, kind & TOPO != 0, kind & (TOPO | BIG_MOVE) != 0);
             }
         }
+        dirty.clear();
         self.dirty = dirty;
-        self.dirty.clear();
+        self.dirty_kinds = kinds;
+    }
+
+    /// The candidates of [`Self::refresh_queues`] around `v`, each once per call.
+    fn refresh_around(&mut self, v: u32, force: bool, rotations: bool) {
+        let epoch = self.refresh_epoch;
+        let mut fan = std::mem::take(&mut self.fan_buf);
+        fan.clear();
+        fan.extend(self.m.outgoing(v));
+        for &h in &fan {
+            let f = face_of(h);
+            self.refresh_collapse(CollapseElem::Diagonal(f, (h & 3) % 2), force, epoch);
+            let t = self.m.twin(h);
+            if t != INVALID {
+                let c = h.min(t);
+                self.refresh_collapse(CollapseElem::Edge(c), force, epoch);
+                if rotations {
+                    for s in [Spin::Ccw, Spin::Cw] {
+                        let e = RotateElem::Edge(c, s);
+                        let id = self.ids.rotate(e) as usize;
+                        if self.rq_seen[id] != epoch {
+                            self.rq_seen[id] = epoch;
+                            self.push_rotate(e, force);
+                        }
+                    }
+                }
+            } else {
+                self.refresh_collapse(CollapseElem::Edge(h), force, epoch);
+            }
+            // the border edge arriving at v (the last fan face's previous half-edge)
+            let p = super::work::prev(h);
+            if self.m.twin(p) == INVALID {
+                self.refresh_collapse(CollapseElem::Edge(p), force, epoch);
+            }
+        }
+        self.fan_buf = fan;
+        if rotations {
+            self.push_rotate(RotateElem::Vertex(v), force);
+        }
+    }
+
+    #[inline]
+    fn refresh_collapse(&mut self, e: CollapseElem, force: bool, epoch: u32) {
+        let id = self.ids.collapse(e) as usize;
+        if self.cq_seen[id] != epoch {
+            self.cq_seen[id] = epoch;
+            self.push_collapse(e, force);
+        }
     }
 
     /// Step 2a.i: profitable rotations, most profitable first, until none is left (or the
