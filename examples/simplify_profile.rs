@@ -1,11 +1,11 @@
 //! Profiling driver: simplifies one mesh once and prints wall and CPU time and the report.
 //!
-//! `target/release/examples/simplify_profile [MESH] [QUADS] [--stats]` (default: the shared
+//! `target/release/examples/simplify_profile [MESH] [QUADS] [--stats] [-o OUT]` (default: the shared
 //! bunny to 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
 //! `valgrind --tool=callgrind` it shows where the simplifier spends its instructions.
 //! Environment variables `QUADLOD_SPREAD`, `QUADLOD_LOCAL_ITERATIONS` and
-//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning); `--stats` also prints
-//! the Table 1 metrics of the result.
+//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_RELAXATION`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning); `--stats` also prints
+//! the Table 1 metrics of the result, `-o` writes it.
 use quadlod::oplog::NullSink;
 use quadlod::simplify::{Options, Simplifier, Target};
 use quadlod::ValidMesh;
@@ -36,6 +36,9 @@ fn main() {
     if let Some(x) = env("QUADLOD_GLOBAL_ITERATIONS") {
         opts.global_iterations = x as usize;
     }
+    if let Some(x) = env("QUADLOD_RELAXATION") {
+        opts.relaxation = x;
+    }
     if let Some(x) = env("QUADLOD_COLLAPSES_PER_SMOOTHING") {
         opts.collapses_per_smoothing = x as usize;
     }
@@ -49,6 +52,9 @@ fn main() {
         report.quads_out,
         (m0.quad_count() - report.quads_out) as f64 / cpu * 1e3,
     );
+    if let Some(out) = args.iter().position(|a| a == "-o").and_then(|i| args.get(i + 1)) {
+        quadlod::io::write_mesh(out, &s.mesh().to_poly(), &Default::default()).expect("write");
+    }
     if args.iter().any(|a| a == "--stats") {
         let st = quadlod::metrics::stats(&s.mesh().to_poly(), None, &Default::default(), None).expect("stats");
         let h = st.homeometry.all.expect("homeometry");

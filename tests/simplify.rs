@@ -178,3 +178,37 @@ fn bunny_meets_the_paper_at_5k_quads() {
     assert!(reg > 68.0, "{reg}");
     assert!(h.min > 0.65 && h.max < 2.8 && h.std < 0.18, "{h:?}");
 }
+
+#[test]
+fn over_relaxed_smoothing_needs_fewer_updates_for_the_same_quality() {
+    // The default (relaxation 1.6, spread threshold 0.03) against the full step with the
+    // finer threshold that gives the same quality: see `Options::relaxation`.
+    let plain = Options { relaxation: 1.0, spread_threshold_rel_mu: 0.015, ..Options::default() };
+    let (mut upd, mut reg, mut std) = ([0u64; 2], [0.0; 2], [0.0; 2]);
+    for m0 in [common::wavy(24, 0.6), common::torus(40, 16), common::cube(10, true)] {
+        for (i, opts) in [plain.clone(), Options::default()].into_iter().enumerate() {
+            let (s, _) = run(&m0, Target::Ratio(0.2), opts);
+            let st = quadlod::metrics::mesh_stats(&s.mesh().to_poly()).unwrap();
+            upd[i] += s.report().smoothing_updates;
+            reg[i] += st.valence.regular_interior_pct.unwrap();
+            std[i] += st.homeometry.all.unwrap().std;
+        }
+    }
+    assert!((upd[1] as f64) < 0.85 * upd[0] as f64, "updates {upd:?}");
+    assert!(reg[1] > reg[0] - 3.0 * 3.0, "regular % (sum of three) {reg:?}");
+    assert!(std[1] < std[0] + 3.0 * 0.01, "homeometry std (sum of three) {std:?}");
+}
+
+#[test]
+fn smoothing_options_out_of_range_are_errors() {
+    let m0 = common::grid(6, 6);
+    for opts in [
+        Options { relaxation: 2.0, ..Options::default() },
+        Options { relaxation: 0.0, ..Options::default() },
+        Options { spread_threshold_rel_mu: -0.1, ..Options::default() },
+        Options { spread_threshold_rel_mu: f64::NAN, ..Options::default() },
+    ] {
+        let e = Simplifier::new(&m0, None, opts).err().expect("an error");
+        assert!(matches!(e, quadlod::simplify::SimplifyError::BadOption { .. }), "{e}");
+    }
+}

@@ -71,14 +71,26 @@ pub struct Options {
     /// Iterations of local smoothing after each step (Sec. 5 uses 20). Default 20.
     pub local_iterations: usize,
     /// A vertex that moves more than this fraction of `mu` during local smoothing schedules
-    /// its neighbours. Default 0.015.
+    /// its neighbours. Default 0.03 (with the default [`Self::relaxation`] of 1.6; with a
+    /// relaxation of 1, 0.015 gives the same quality).
     pub spread_threshold_rel_mu: f64,
     /// Iteration cap of the global smoothing passes. Default 15.
     pub global_iterations: usize,
     /// Global smoothing stops once no vertex moves more than this fraction of `mu`.
     /// Default 0.002.
     pub global_tolerance_rel_mu: f64,
-    /// Relaxation step of the mass-spring smoothing, in (0, 1]. Default 1 (a full step).
+    /// Relaxation factor of the mass-spring smoothing, in (0, 2): each update moves a vertex
+    /// this many times the step to the rest point of its springs. Default 1.6: successive
+    /// over-relaxation of the Gauss-Seidel passes, which converge in fewer updates than
+    /// with the full step (1). Measured over 40 runs (8 shared meshes at 1/2 to 1/10 of
+    /// their quads, with `examples/simplify_profile --stats`), 1.6 with the default
+    /// spread threshold of 0.03 gives the quality of 1 with 0.015 (65.0 % against 65.0 %
+    /// regular, homeometry std 0.138 both) with 39 % fewer vertex updates; 1.6 with 0.015
+    /// is 3 points more regular for 14 % more updates. Vertices on a border or feature
+    /// line, steps long against the distance to the nearest neighbour, and steps that pull
+    /// mostly off the tangent plane take the full step, and a refused over-relaxed step is
+    /// retried as the full step; free vertices are then also checked for folds and
+    /// squeezed edges.
     pub relaxation: f64,
     /// Smooth globally once the target is met (step 3). Default `true`.
     pub final_smoothing: bool,
@@ -109,10 +121,10 @@ impl Default for Options {
             max_rotations_per_collapse: 16,
             collapses_per_smoothing: 1,
             local_iterations: 20,
-            spread_threshold_rel_mu: 0.015,
+            spread_threshold_rel_mu: 0.03,
             global_iterations: 15,
             global_tolerance_rel_mu: 0.002,
-            relaxation: 1.0,
+            relaxation: 1.6,
             final_smoothing: true,
             corner_angle_deg: 50.0,
             crease_angle_deg: Some(60.0),

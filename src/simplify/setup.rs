@@ -75,8 +75,15 @@ impl Simplifier {
         opts: Options,
         guides: &Guides,
     ) -> Result<Simplifier, SimplifyError> {
-        if !(opts.relaxation > 0.0 && opts.relaxation <= 1.0) {
-            return Err(SimplifyError::BadOption { name: "relaxation", value: opts.relaxation, range: "(0, 1]" });
+        if !(opts.relaxation > 0.0 && opts.relaxation < 2.0) {
+            return Err(SimplifyError::BadOption { name: "relaxation", value: opts.relaxation, range: "(0, 2)" });
+        }
+        if !(opts.spread_threshold_rel_mu >= 0.0 && opts.spread_threshold_rel_mu.is_finite()) {
+            return Err(SimplifyError::BadOption {
+                name: "spread_threshold_rel_mu",
+                value: opts.spread_threshold_rel_mu,
+                range: ">= 0",
+            });
         }
         if !(opts.feature_radius >= 0.0 && opts.feature_radius.is_finite()) {
             return Err(SimplifyError::BadOption { name: "feature_radius", value: opts.feature_radius, range: ">= 0" });

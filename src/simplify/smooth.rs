@@ -19,6 +19,21 @@ use glam::DVec3;
 /// (see [`Simplifier::squeezes_an_edge`]).
 const MIN_EDGE_REL_MU: f64 = 0.05;
 
+/// An over-relaxed step longer than this fraction of the distance to the nearest neighbour
+/// (edge or diagonal) is cut back to the plain step: overshooting there squeezes edges
+/// (knight at 71 quads: an edge of 0.02 mu to a doublet corner with relaxation 1.7).
+const NEAR_STEP: f64 = 0.5;
+
+/// With over-relaxation, no vertex moves closer than this fraction of `mu` to a neighbour
+/// it is approaching (curve vertices: instead of [`MIN_EDGE_REL_MU`]). Overshooting steps
+/// squeeze edges: knight at 167 quads, a line vertex 0.054 mu from a doublet corner;
+/// demosthenes at 2,787, a free vertex 0.13 mu from a corner it was attracted to.
+const OVER_MIN_GAP_REL_MU: f64 = 0.3;
+
+/// Over-relaxation is not applied when the squared normal part of the spring pull exceeds
+/// this fraction of the squared whole (a normal part above about 30 % of it).
+const CURVED_PULL: f64 = 0.1;
+
 /// What a vertex is held to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Constraint {
@@ -41,11 +56,13 @@ impl Constraint {
     }
 }
 
-/// `(|d| - rest) d / |d|` for `d = to - from`; zero for coincident points.
+/// `(|d| - rest) d / |d|` for `d = to - from`; zero for coincident points. `near` becomes
+/// `|d|` if that is less.
 #[inline]
-fn spring(from: DVec3, to: DVec3, rest: f64) -> DVec3 {
+fn spring(from: DVec3, to: DVec3, rest: f64, near: &mut f64) -> DVec3 {
     let d = to - from;
     let l = d.length();
+    *near = near.min(l);
     if l > 0.0 {
         d * ((l - rest) / l)
     } else {
@@ -71,41 +88,45 @@ fn flip_safe_sq(x: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
 impl Simplifier {
     /// [`Self::relaxed_and_safe`] with a density map (Sec. 4.1): the rest length of the spring from
     /// `v` to `u` is `mu * (lambda_v + lambda_u) / 2` (times sqrt 2 for diagonals).
-    fn relaxed_with_density(&self, v: u32) -> DVec3 {
+    fn relaxed_with_density(&self, v: u32) -> (DVec3, f64) {
         let m = &self.m;
         let x = m.pos[v as usize];
         let lv = self.lam[v as usize];
         let rest = |u: u32| self.mu * 0.5 * (lv + self.lam[u as usize]);
+        let mut near = f64::INFINITY;
         let mut f = DVec3::ZERO;
         let mut n = 0u32;
         let mut last = INVALID;
         for h in m.outgoing(v) {
             let (u, w) = (m.dest(h), m.origin(super::work::step(h, 2)));
-            f += spring(x, m.pos[u as usize], rest(u))
-                + spring(x, m.pos[w as usize], std::f64::consts::SQRT_2 * rest(w));
+            f += spring(x, m.pos[u as usize], rest(u), &mut near)
+                + spring(x, m.pos[w as usize], std::f64::consts::SQRT_2 * rest(w), &mut near);
             n += 2;
             last = h;
         }
         if m.is_border_vertex(v) && last != INVALID {
             let (p, u0) = (m.origin(prev(last)), m.dest(m.vhe[v as usize]));
-            f += spring(x, m.pos[p as usize], rest(p)) * 2.0 + spring(x, m.pos[u0 as usize], rest(u0));
+            f += spring(x, m.pos[p as usize], rest(p), &mut near) * 2.0
+                + spring(x, m.pos[u0 as usize], rest(u0), &mut near);
             n += 3;
         }
         if n == 0 {
-            return x;
+            return (x, near);
         }
-        x + f * (self.opts.relaxation / n as f64)
+        (x + f * (self.opts.relaxation / n as f64), near)
     }
 
     /// Where the springs pull `v` to, before projection, and the square of a radius within which `v` can move without
     /// turning any quad of its fan over (0 if unknown): see [`flip_safe_sq`].
-    pub(crate) fn relaxed_and_safe(&self, v: u32) -> (DVec3, f64) {
+    pub(crate) fn relaxed_and_safe(&self, v: u32) -> (DVec3, f64, f64) {
         let m = &self.m;
         let (hv, twin, pos) = (&m.hv, &m.twin, &m.pos);
         let x = pos[v as usize];
         if self.ref_lambda.is_some() {
-            return (self.relaxed_with_density(v), 0.0);
+            let (r, near) = self.relaxed_with_density(v);
+            return (r, 0.0, near);
         }
+        let mut near = f64::INFINITY;
         // the radius is only known once the fan has been walked to its end
         let mut safe = 0.0;
         let mut closed = false;
@@ -123,7 +144,7 @@ impl Simplifier {
             let h1 = next(h);
             let u = pos[hv[h1 as usize] as usize];
             let w = pos[hv[next(h1) as usize] as usize];
-            f += spring(x, u, rest_e) + spring(x, w, rest_d);
+            f += spring(x, u, rest_e, &mut near) + spring(x, w, rest_d, &mut near);
             n += 2;
             // the previous face's last corner is this face's first one
             match prev_ab {
@@ -143,7 +164,7 @@ impl Simplifier {
                 // 0.65 instead of 0.73, all from border edges).
                 let p = pos[hv[prev(h) as usize] as usize];
                 let u0 = pos[hv[next(first) as usize] as usize];
-                f += spring(x, p, rest_e) * 2.0 + spring(x, u0, rest_e);
+                f += spring(x, p, rest_e, &mut near) * 2.0 + spring(x, u0, rest_e, &mut near);
                 n += 3;
                 safe = f64::min(safe, flip_safe_sq(x, u, w, p));
                 closed = true;
@@ -160,9 +181,9 @@ impl Simplifier {
             safe = 0.0;
         }
         if n == 0 {
-            return (x, 0.0);
+            return (x, 0.0, near);
         }
-        (x + f * (self.opts.relaxation / n as f64), safe)
+        (x + f * (self.opts.relaxation / n as f64), safe, near)
     }
 
     /// Projects `p` onto the constraint of `v` (updating its hint) and returns the result.
@@ -192,22 +213,40 @@ impl Simplifier {
     }
 
     /// [`Self::relaxed_tangent`] and the flip-safe radius of [`Self::relaxed_and_safe`].
-    fn relaxed_tangent_and_safe(&self, v: u32) -> (DVec3, f64) {
+    /// Also the distance to the nearest neighbour, and whether the step is over-relaxed
+    /// (then `x + (p - x) / relaxation` is the plain step).
+    fn relaxed_tangent_and_safe(&self, v: u32) -> (DVec3, f64, f64, bool) {
         let x = self.m.pos[v as usize];
-        let (r, safe) = self.relaxed_and_safe(v);
+        let (r, safe, near) = self.relaxed_and_safe(v);
         let d = r - x;
-        let p = match self.cons[v as usize] {
+        let relax = self.opts.relaxation;
+        // Over-relaxation only where it is safe (see [`Options::relaxation`]): not along a
+        // curve, not for a step long against the distance to the nearest neighbour, and not
+        // where the springs pull mostly out of the tangent plane (the surface is curved at
+        // the scale of the quads, as at the bunny's ear tips, which an overshooting step
+        // slides the vertices off).
+        let plain = |d: DVec3, dn: f64| {
+            relax > 1.0
+                && (d.length_squared() > (NEAR_STEP * near).powi(2) || dn * dn > CURVED_PULL * d.length_squared())
+        };
+        let (p, over) = match self.cons[v as usize] {
             Constraint::Free(t) => {
                 let n = self.reference.normal[t as usize];
-                x + (d - n * d.dot(n))
+                let dn = d.dot(n);
+                let dt = d - n * dn;
+                if plain(d, dn) {
+                    (x + dt / relax, false)
+                } else {
+                    (x + dt, relax > 1.0)
+                }
             }
             Constraint::Curve(s) => {
                 let u = self.curves.direction(s);
-                x + u * d.dot(u)
+                (x + u * (d.dot(u) / relax.max(1.0)), false)
             }
-            Constraint::Pinned => x,
+            Constraint::Pinned => (x, false),
         };
-        (p, safe)
+        (p, safe, near, over)
     }
 
     /// True if moving curve vertex `v` from `old` to `q` brings it closer to a neighbour
@@ -216,7 +255,12 @@ impl Simplifier {
     /// corner) can still bring two vertices together: the spring between coincident points
     /// has no direction, so nothing would part them again.
     pub(crate) fn squeezes_an_edge(&self, v: u32, old: DVec3, q: DVec3) -> bool {
-        let min = MIN_EDGE_REL_MU * self.mu;
+        self.squeezes_within(v, old, q, MIN_EDGE_REL_MU * self.mu)
+    }
+
+    /// True if moving `v` from `old` to `q` brings it closer to a neighbour (edge or
+    /// diagonal) that is then nearer than `min`.
+    fn squeezes_within(&self, v: u32, old: DVec3, q: DVec3, min: f64) -> bool {
         self.m.outgoing(v).any(|h| {
             let u = self.m.pos[self.m.dest(h) as usize];
             let w = self.m.pos[self.m.origin(prev(h)) as usize];
@@ -230,19 +274,20 @@ impl Simplifier {
             return 0.0;
         }
         let old = self.m.pos[v as usize];
-        let (p, safe) = self.relaxed_tangent_and_safe(v);
+        let (p, safe, near, over) = self.relaxed_tangent_and_safe(v);
         let saved = self.cons[v as usize];
-        let mut q = self.constrain(v, p);
-        if matches!(saved, Constraint::Free(_)) && self.curves.has_attractors() {
-            q = self.attract(v, q);
-        }
-        // (the test is exact; the safe radius only skips it where it cannot fire)
-        if (old.distance_squared(q) >= safe && self.m.would_flip_one(v, q))
-            || (matches!(saved, Constraint::Curve(_)) && (self.squeezes_an_edge(v, old, q) || self.m.would_fold(v, q)))
-        {
-            // a move that turns a quad over is not taken (it would fold the surface)
+        let mut q = self.place(v, p, saved);
+        if self.refuses(v, old, q, saved, safe, near) {
             self.cons[v as usize] = saved;
-            return 0.0;
+            if !over {
+                return 0.0;
+            }
+            // the over-relaxed step is refused: the plain one may still be taken
+            q = self.place(v, old + (p - old) / self.opts.relaxation, saved);
+            if self.refuses(v, old, q, saved, safe, near) {
+                self.cons[v as usize] = saved;
+                return 0.0;
+            }
         }
         self.m.pos[v as usize] = q;
         self.update_lambda(v);
@@ -250,6 +295,40 @@ impl Simplifier {
             self.heal_across(v);
         }
         old.distance(q)
+    }
+
+    /// Where `v` (constraint `saved`) goes for the relaxed point `p`: onto its constraint,
+    /// then pulled toward a nearby feature line if it is free.
+    fn place(&mut self, v: u32, p: DVec3, saved: Constraint) -> DVec3 {
+        let q = self.constrain(v, p);
+        if matches!(saved, Constraint::Free(_)) && self.curves.has_attractors() {
+            self.attract(v, q)
+        } else {
+            q
+        }
+    }
+
+    /// True if the move of `v` from `old` to `q` is not taken: it would turn a quad over or
+    /// fold one, or squeeze an edge. `saved` is `v`'s constraint before the move, `safe` and
+    /// `near` what [`Self::relaxed_and_safe`] found.
+    fn refuses(&self, v: u32, old: DVec3, q: DVec3, saved: Constraint, safe: f64, near: f64) -> bool {
+        // Over-relaxed smoothing overshoots: it also checks free vertices for folds (where the
+        // flip test runs) and for squeezed edges, checks a vertex that has just snapped onto a
+        // line as a curve vertex, and keeps curve vertices farther apart.
+        let over = self.opts.relaxation > 1.0;
+        let on_curve =
+            matches!(saved, Constraint::Curve(_)) || (over && matches!(self.cons[v as usize], Constraint::Curve(_)));
+        // (the flip test is exact; the safe radius only skips it where it cannot fire)
+        if old.distance_squared(q) >= safe && (self.m.would_flip_one(v, q) || (over && self.m.would_fold(v, q))) {
+            return true;
+        }
+        if on_curve {
+            let min = if over { OVER_MIN_GAP_REL_MU } else { MIN_EDGE_REL_MU } * self.mu;
+            return self.squeezes_within(v, old, q, min) || self.m.would_fold(v, q);
+        }
+        // (no neighbour can come nearer than `near - |q - old|`)
+        let gap = OVER_MIN_GAP_REL_MU * self.mu;
+        over && near - old.distance(q) < gap && self.squeezes_within(v, old, q, gap)
     }
 
     /// Local smoothing (step b): up to `local_iterations` passes over the scheduled vertices;

@@ -9,6 +9,7 @@
 use crate::common;
 use quadlod::format::{bake, BakeOptions, Baked};
 use quadlod::lod::Lod;
+use quadlod::simplify::Options;
 use quadlod::QuadMesh;
 use std::fmt::Write as _;
 
@@ -27,8 +28,12 @@ pub struct Vector {
     pub opts: BakeOptions,
 }
 
+/// The vectors' smoothing is pinned (the full relaxation step, spread threshold 0.015) so
+/// that tuning the simplifier's defaults does not change the committed files; any change
+/// to the simplifier's operations or to the encoder still does.
 fn opts(chunk_records: u32, bits: u8) -> BakeOptions {
-    BakeOptions { chunk_records, bits_per_axis: bits, ..BakeOptions::default() }
+    let simplify = Options { relaxation: 1.0, spread_threshold_rel_mu: 0.015, ..Options::default() };
+    BakeOptions { chunk_records, bits_per_axis: bits, simplify, ..BakeOptions::default() }
 }
 
 /// The vectors.

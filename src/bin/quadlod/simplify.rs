@@ -43,6 +43,14 @@ pub struct Args {
     /// Local smoothing iterations after each collapse (paper: 20).
     #[arg(long, default_value_t = Options::default().local_iterations, value_name = "N")]
     pub local_iterations: usize,
+    /// Relaxation factor of the smoothing, in (0, 2): 1 moves each vertex to the rest point
+    /// of its springs, more over-relaxes (faster convergence, more regular quads).
+    #[arg(long, default_value_t = Options::default().relaxation, value_name = "R")]
+    pub relaxation: f64,
+    /// Local smoothing spreads from a vertex to its neighbours while it moves more than
+    /// this fraction of the target edge length.
+    #[arg(long, default_value_t = Options::default().spread_threshold_rel_mu, value_name = "F")]
+    pub spread_threshold: f64,
     /// Points where a border or feature line turns by more than this many degrees are
     /// corners that stay fixed.
     #[arg(long, default_value_t = Options::default().corner_angle_deg, value_name = "DEG")]
@@ -78,6 +86,8 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         rotations: !args.no_rotations,
         final_smoothing: !args.no_final_smoothing,
         local_iterations: args.local_iterations,
+        relaxation: args.relaxation,
+        spread_threshold_rel_mu: args.spread_threshold,
         corner_angle_deg: args.border_corner_angle,
         ..Options::default()
     };
