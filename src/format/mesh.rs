@@ -106,6 +106,20 @@ pub(crate) enum Change {
     PushVertex { p: [i32; 3] },
     /// Face `q` was appended.
     PushFace { q: [u32; 4] },
+    /// The faces around a vertex were un-rotated (spec §8.5, refining): the vertex's `n`
+    /// corners in `next_around` order, the first three here and the others in the
+    /// [`Change::More`] entries right after this one (`n - 3` rounded up to fours). One
+    /// entry for the `3n` corner changes of a rotation: the new corners of each face follow
+    /// from the old ones of it and its successor (see [`LevelMesh::replay_rotation`]).
+    Rotation { n: u32, c: [u32; 3] },
+    /// Four more corners of the [`Change::Rotation`] before it (`NONE` past its `n`).
+    More { c: [u32; 4] },
+}
+
+/// The [`Change::More`] entries after a [`Change::Rotation`] of `n` corners.
+#[inline]
+fn more_entries(n: u32) -> usize {
+    (n as usize).saturating_sub(3).div_ceil(4)
 }
 
 /// The mesh of one level.
@@ -133,6 +147,8 @@ pub(crate) struct LevelMesh {
     check_out: Vec<u32>,
     check_inn: Vec<u32>,
     rot_buf: Vec<[u32; 3]>,
+    /// Per corner of a rotation's centre (list order), the index of the next one around.
+    rot_next: Vec<u32>,
     /// The vertices a record's check looks at in full (see [`Self::touch_check`]).
     touched: Vec<u32>,
     /// Faces a record rewrote other than in ways that keep their corners distinct.
@@ -943,12 +959,16 @@ impl LevelMesh {
         let mut new = std::mem::take(&mut self.rot_buf);
         new.clear();
         let mut fault = None;
+        let mut next = std::mem::take(&mut self.rot_next);
+        next.clear();
         for (j, &c) in cs.iter().enumerate() {
             let g = if forward { fan.pred(j) } else { fan.succ(j) };
-            let Some(g) = g.map(|g| cs[g]) else {
+            let Some(gi) = g else {
                 fault = Some(RecordFault::Border { vertex: v });
                 break;
             };
+            next.push(gi as u32);
+            let g = cs[gi];
             let far = self.corners[step(g, 2) as usize];
             let q = |i| self.corners[step(c, i) as usize];
             new.push(if forward { [far, q(1), q(2)] } else { [q(2), q(3), far] });
@@ -957,8 +977,50 @@ impl LevelMesh {
         if let Some(e) = fault {
             self.scratch2 = cs;
             self.rot_buf = new;
+            self.rot_next = next;
             return Err(e);
         }
+        // Recorded as one `Change::Rotation` when the `next_around` steps from the first
+        // corner visit every corner once and close (as they do around a valid interior
+        // vertex; anything else is recorded corner by corner, and refused by the check).
+        let was_recording = self.recording;
+        if self.recording && !forward {
+            let n = cs.len();
+            let (mut j, mut steps) = (0usize, 0usize);
+            loop {
+                j = next[j] as usize;
+                steps += 1;
+                if j == 0 || steps > n {
+                    break;
+                }
+            }
+            if steps == n {
+                let mut order = [NONE; 4];
+                let mut filled = 0;
+                let mut j = 0usize;
+                for k in 0..n {
+                    let c = cs[j];
+                    j = next[j] as usize;
+                    if k < 3 {
+                        order[k] = c;
+                        if k == 2 || k + 1 == n {
+                            self.journal.push(Change::Rotation { n: n as u32, c: [order[0], order[1], order[2]] });
+                            order = [NONE; 4];
+                        }
+                    } else {
+                        order[filled] = c;
+                        filled += 1;
+                        if filled == 4 || k + 1 == n {
+                            self.journal.push(Change::More { c: order });
+                            order = [NONE; 4];
+                            filled = 0;
+                        }
+                    }
+                }
+                self.recording = false;
+            }
+        }
+        self.rot_next = next;
         for (&c, n) in cs.iter().zip(&new) {
             let mut q = self.face(c / 4);
             for (i, &w) in n.iter().enumerate() {
@@ -971,6 +1033,7 @@ impl LevelMesh {
                 self.touched_faces.push(c / 4);
             }
         }
+        self.recording = was_recording;
         if validate {
             // Which vertices a rotation can make invalid (spec §12.3). Before it the level
             // is valid around `v` and its ring (for a split's rotation, see `split`): `v`'s
@@ -1072,9 +1135,19 @@ impl LevelMesh {
     pub fn replay(&mut self, changes: &[Change], forward: bool) {
         debug_assert!(!self.recording);
         if forward {
-            for ch in changes {
-                match *ch {
+            let mut at = 0;
+            while at < changes.len() {
+                let ch = changes[at];
+                at += 1;
+                match ch {
                     Change::Corner { c, x } => self.replay_corner(c, x),
+                    Change::Rotation { n, c } => {
+                        let m = more_entries(n).min(changes.len() - at);
+                        self.replay_rotation(n, c, &changes[at..at + m], true);
+                        at += m;
+                    }
+                    // read with their `Rotation`
+                    Change::More { .. } => {}
                     Change::Pos { v, d } => {
                         let p = &mut self.pos[v as usize];
                         *p = std::array::from_fn(|a| p[a].wrapping_add(d[a]));
@@ -1094,9 +1167,15 @@ impl LevelMesh {
                 }
             }
         } else {
-            for ch in changes.iter().rev() {
+            for (at, ch) in changes.iter().enumerate().rev() {
                 match *ch {
                     Change::Corner { c, x } => self.replay_corner(c, x),
+                    Change::Rotation { n, c } => {
+                        let m = more_entries(n).min(changes.len() - at - 1);
+                        self.replay_rotation(n, c, &changes[at + 1..at + 1 + m], false);
+                    }
+                    // read with their `Rotation` (which comes after them backwards)
+                    Change::More { .. } => {}
                     Change::Pos { v, d } => {
                         let p = &mut self.pos[v as usize];
                         *p = std::array::from_fn(|a| p[a].wrapping_sub(d[a]));
@@ -1118,6 +1197,69 @@ impl LevelMesh {
                 }
             }
         }
+    }
+
+    /// Replays a [`Change::Rotation`] of `n` corners (`head` and `more`) forward (the
+    /// recorded un-rotation) or backward (its inverse, the rotation).
+    ///
+    /// The corners `c_0 .. c_(n-1)` of the centre `v`, in `next_around` order, are in
+    /// distinct faces `F_j = (v, a_j, b_j, e_j)` (read from `c_j`) with `a_(j+1) = e_j`
+    /// (`next_around` of `c_j` is the corner whose outgoing neighbour is `c_j`'s incoming
+    /// one; indices mod `n`). The recorded transition passed its check, so the levels
+    /// before and after it are valid and no face holds `v` twice. Un-rotating makes `F_j`
+    /// `(v, b_j, e_j, b_(j+1))`, which is what [`LevelMesh::rotate_vertex`] computes from
+    /// `next_around`; rotating that back takes each face's corners after `v` one step the
+    /// other way, with the first from the third corner of `F_(j-1)` (`e_(j-1) = a_j`): the
+    /// faces before. Both are done in place, face after face, keeping the one entry the
+    /// last face reads of the first (already rewritten) face.
+    fn replay_rotation(&mut self, n: u32, head: [u32; 3], more: &[Change], forward: bool) {
+        let n = (n as usize).min(3 + 4 * more.len());
+        let corner = |j: usize| {
+            if j < 3 {
+                head[j]
+            } else {
+                match more[(j - 3) / 4] {
+                    Change::More { c } => c[(j - 3) % 4],
+                    _ => NONE,
+                }
+            }
+        };
+        let at = |m: &Self, c: u32| m.corners.get(c as usize).copied().unwrap_or(NONE);
+        if n == 0 {
+            return;
+        }
+        if forward {
+            let first = at(self, step(corner(0), 2));
+            for j in 0..n {
+                let c = corner(j);
+                let next = if j + 1 < n { at(self, step(corner(j + 1), 2)) } else { first };
+                let new = [at(self, step(c, 2)), at(self, step(c, 3)), next];
+                self.replay_face_rest(c, new);
+            }
+        } else {
+            let last = at(self, step(corner(n - 1), 2));
+            for j in (0..n).rev() {
+                let c = corner(j);
+                let prev = if j > 0 { at(self, step(corner(j - 1), 2)) } else { last };
+                let new = [prev, at(self, step(c, 1)), at(self, step(c, 2))];
+                self.replay_face_rest(c, new);
+            }
+        }
+    }
+
+    /// Sets the corners after `c` in its face to `new` (a replay: the lists follow later).
+    #[inline]
+    fn replay_face_rest(&mut self, c: u32, new: [u32; 3]) {
+        for (i, &w) in new.iter().enumerate() {
+            let x = step(c, i as u32 + 1);
+            if let Some(&old) = self.corners.get(x as usize) {
+                if old != w {
+                    self.mark_dirty(x);
+                    self.corners[x as usize] = w;
+                }
+            }
+        }
+        self.touch_f(c / 4);
     }
 
     /// Flips corner `c` between its two vertices `old` and `new` (`x = old ^ new`).
