@@ -77,6 +77,10 @@ impl Fan<'_> {
     }
 }
 
+/// A vertex's corners with their outgoing and incoming neighbours, on the stack (the first
+/// `.0` of each array; see [`LevelMesh::gather_inline`]).
+type InlineFan = (usize, [u32; INLINE], [u32; INLINE], [u32; INLINE]);
+
 /// Valences [`LevelMesh::check_fan`] checks with its scratch on the stack.
 const LANES: usize = 8;
 
@@ -92,34 +96,52 @@ struct Slot {
     a: [u32; INLINE],
 }
 
-/// One elementary change a record made to the mesh, in the refining direction: what a
-/// reader records the first (checking) time it applies a transition, so that later passes
-/// replay the transition (forward) or undo it (backward) without looking anything up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Change {
-    // 20 bytes: the record of a file is some 10 of these per record
-    /// Corner `c` went from vertex `old` to `new`; `x` is `old ^ new` (the same both ways).
-    Corner { c: u32, x: u32 },
-    /// Vertex `v` moved by `d` (wrapping: exact both ways).
-    Pos { v: u32, d: [i32; 3] },
-    /// A vertex at `p` was appended.
-    PushVertex { p: [i32; 3] },
-    /// Face `q` was appended.
-    PushFace { q: [u32; 4] },
-    /// The faces around a vertex were un-rotated (spec §8.5, refining): the vertex's `n`
-    /// corners in `next_around` order, the first three here and the others in the
-    /// [`Change::More`] entries right after this one (`n - 3` rounded up to fours). One
-    /// entry for the `3n` corner changes of a rotation: the new corners of each face follow
-    /// from the old ones of it and its successor (see [`LevelMesh::replay_rotation`]).
-    Rotation { n: u32, c: [u32; 3] },
-    /// Four more corners of the [`Change::Rotation`] before it (`NONE` past its `n`).
-    More { c: [u32; 4] },
-}
+/// The journal: the elementary changes a record made to the mesh, in the refining
+/// direction, as a stream of `u32` words. It is what a reader records the first (checking)
+/// time it applies a transition, so that later passes replay the transition (forward) or
+/// undo it (backward) without looking anything up. Each entry starts with a word whose low
+/// three bits are its kind (`J_*`) and whose upper bits, for some kinds, hold a count or a
+/// coordinate; the record of a file is some 30 words per transition.
+pub(crate) mod journal {
+    /// `[tag | m << 3, x, c_1 .. c_m]`: corners `c_i` each went from vertex `old` to `new`
+    /// with `old ^ new = x` (the same both ways).
+    pub const CORNERS: u32 = 0;
+    /// `[tag, v, dx, dy, dz]`: vertex `v` moved by `d` (wrapping: exact both ways).
+    pub const POS: u32 = 1;
+    /// `[tag | dz << 16, v, dx | dy << 16]`: [`POS`] with each offset in an `i16`.
+    pub const POS16: u32 = 2;
+    /// `[tag, x, y, z]`: a vertex at `p` was appended.
+    pub const PUSH_VERTEX: u32 = 3;
+    /// `[tag, q_0, q_1, q_2, q_3]`: face `q` was appended.
+    pub const PUSH_FACE: u32 = 4;
+    /// `[tag | n << 3, c_0 .. c_(n-1)]`: the faces around a vertex were un-rotated (spec
+    /// §8.5, refining); the `c_j` are its corners in `next_around` order, from which the
+    /// `3n` corner changes follow (see `LevelMesh::replay_rotation`).
+    pub const ROTATION: u32 = 5;
+    /// The count or coordinate in a tag word.
+    pub const SHIFT: u32 = 3;
 
-/// The [`Change::More`] entries after a [`Change::Rotation`] of `n` corners.
-#[inline]
-fn more_entries(n: u32) -> usize {
-    (n as usize).saturating_sub(3).div_ceil(4)
+    /// The vertex and offset of a [`POS16`] entry.
+    #[inline(always)]
+    pub fn pos16(tag: u32, v: u32, dxy: u32) -> (u32, [i32; 3]) {
+        (v, [(dxy as i32) << 16 >> 16, (dxy as i32) >> 16, (tag as i32) >> 16])
+    }
+
+    /// The vertex and offset of a [`POS`] entry's words after its tag.
+    #[inline(always)]
+    pub fn pos(w: &[u32]) -> (u32, [i32; 3]) {
+        (w[0], [w[1] as i32, w[2] as i32, w[3] as i32])
+    }
+
+    /// Words of the entry starting with `tag`, or 0 for an unknown kind.
+    #[inline(always)]
+    pub fn len(tag: u32) -> usize {
+        // per kind: fixed words, and whether the tag's upper bits count more
+        const FIXED: [u8; 8] = [2, 5, 3, 4, 5, 1, 0, 0];
+        const COUNTED: [u8; 8] = [1, 0, 0, 0, 0, 1, 0, 0];
+        let k = (tag & 7) as usize;
+        FIXED[k] as usize + COUNTED[k] as usize * (tag >> SHIFT) as usize
+    }
 }
 
 /// The mesh of one level.
@@ -159,8 +181,11 @@ pub(crate) struct LevelMesh {
     fan: Vec<u32>,
     /// While `recording`, every change is appended to `journal`.
     pub recording: bool,
-    /// See [`Change`].
-    pub journal: Vec<Change>,
+    /// See [`journal`].
+    pub journal: Vec<u32>,
+    /// Entry starts of a transition's journal, for replaying it backwards (reserved for the
+    /// largest transition recorded, see [`Self::reserve_undo`]).
+    undo: Vec<u32>,
     /// Corners changed by [`Self::replay`] since the corner lists were last in step, each
     /// once, with the vertex whose list holds it (`NONE`: none): a replay leaves the lists
     /// alone and [`Self::sync_lists`] brings them up to date, at a cost proportional to the
@@ -261,7 +286,7 @@ impl LevelMesh {
     /// Appends a vertex.
     pub fn push_vertex(&mut self, p: [i32; 3]) -> u32 {
         if self.recording {
-            self.journal.push(Change::PushVertex { p });
+            self.journal.extend_from_slice(&[journal::PUSH_VERTEX, p[0] as u32, p[1] as u32, p[2] as u32]);
         }
         let v = self.pos.len() as u32;
         self.pos.push(p);
@@ -277,7 +302,7 @@ impl LevelMesh {
     /// Appends a face (its vertices must exist).
     pub fn push_face(&mut self, q: [u32; 4]) {
         if self.recording {
-            self.journal.push(Change::PushFace { q });
+            self.journal.extend_from_slice(&[journal::PUSH_FACE, q[0], q[1], q[2], q[3]]);
         }
         let f = self.face_count();
         for (i, &v) in q.iter().enumerate() {
@@ -419,7 +444,11 @@ impl LevelMesh {
                     self.list_remove(old[j], b + j as u32);
                 }
                 if self.recording {
-                    self.journal.push(Change::Corner { c: b + j as u32, x: old[j] ^ new[j] });
+                    self.journal.extend_from_slice(&[
+                        journal::CORNERS | 1 << journal::SHIFT,
+                        old[j] ^ new[j],
+                        b + j as u32,
+                    ]);
                 }
             }
         }
@@ -472,8 +501,14 @@ impl LevelMesh {
     #[inline]
     fn set_corner(&mut self, c: u32, v: u32) {
         if self.recording {
-            self.journal.push(Change::Corner { c, x: self.corners[c as usize] ^ v });
+            self.journal.extend_from_slice(&[journal::CORNERS | 1 << journal::SHIFT, self.corners[c as usize] ^ v, c]);
         }
+        self.set_corner_unrecorded(c, v);
+    }
+
+    /// [`Self::set_corner`] without the journal.
+    #[inline]
+    fn set_corner_unrecorded(&mut self, c: u32, v: u32) {
         self.detach(c);
         self.attach(c, v);
         self.touch_f(c / 4);
@@ -602,6 +637,12 @@ impl LevelMesh {
         let k = s.k;
         self.check_vertex_id(k)?;
         let mut cs = std::mem::take(&mut self.scratch);
+        if let Some((n, c, o, i)) = self.gather_inline(k) {
+            // the usual few corners, on the stack
+            let r = self.split_fan_in(s, &Fan { c: &c[..n], o: &o[..n], i: &i[..n] }, &mut cs, n as u32);
+            self.scratch = cs;
+            return r;
+        }
         let mut lst = std::mem::take(&mut self.fan);
         let (mut o, mut i) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
         self.gather(k, &mut lst, &mut o, &mut i);
@@ -810,8 +851,15 @@ impl LevelMesh {
         if let Some(p) = dp {
             self.push_vertex(p);
         }
+        if self.recording && !moved.is_empty() {
+            // one entry: every moved corner goes from `k` to the new vertex
+            self.journal.push(journal::CORNERS | (moved.len() as u32) << journal::SHIFT);
+            self.journal.push(k ^ vnew);
+            self.journal.extend_from_slice(&moved);
+            debug_assert!(moved.iter().all(|&c| self.corners[c as usize] == k));
+        }
         for &c in &moved {
-            self.set_corner(c, vnew);
+            self.set_corner_unrecorded(c, vnew);
         }
         let (b, d) = (if b == NONE { dang } else { b }, if d == NONE { dang } else { d });
         let q = [k, b, vnew, d];
@@ -942,10 +990,17 @@ impl LevelMesh {
     /// vertex `v` (spec §8.5).
     pub fn rotate_vertex(&mut self, v: u32, forward: bool, validate: bool) -> Result<(), RecordFault> {
         self.check_vertex_id(v)?;
+        if let Some((n, cs, o, i)) = self.gather_inline(v) {
+            // the usual few corners: everything on the stack
+            let (mut new, mut next) = ([[NONE; 3]; INLINE], [0u32; INLINE]);
+            let fan = Fan { c: &cs[..n], o: &o[..n], i: &i[..n] };
+            self.rotation_plan(v, &fan, forward, &mut new[..n], &mut next[..n])?;
+            self.rotation_apply(v, &cs[..n], &new[..n], &next[..n], forward, validate);
+            return Ok(());
+        }
         let mut cs = std::mem::take(&mut self.scratch2);
         let (mut o, mut i) = (std::mem::take(&mut self.check_out), std::mem::take(&mut self.check_inn));
         self.gather(v, &mut cs, &mut o, &mut i);
-        let fan = Fan { c: &cs, o: &o, i: &i };
         if cs.len() > MAX_VALENCE {
             (self.check_out, self.check_inn) = (o, i);
             self.scratch2 = cs;
@@ -955,32 +1010,70 @@ impl LevelMesh {
                 limit: MAX_VALENCE as u32,
             });
         }
-        // new corners (+1, +2, +3 from v) of each face, from the old state
-        let mut new = std::mem::take(&mut self.rot_buf);
+        let (mut new, mut next) = (std::mem::take(&mut self.rot_buf), std::mem::take(&mut self.rot_next));
         new.clear();
-        let mut fault = None;
-        let mut next = std::mem::take(&mut self.rot_next);
+        new.resize(cs.len(), [NONE; 3]);
         next.clear();
-        for (j, &c) in cs.iter().enumerate() {
+        next.resize(cs.len(), 0);
+        let r = self.rotation_plan(v, &Fan { c: &cs, o: &o, i: &i }, forward, &mut new, &mut next);
+        (self.check_out, self.check_inn) = (o, i);
+        if r.is_ok() {
+            self.rotation_apply(v, &cs, &new, &next, forward, validate);
+        }
+        self.scratch2 = cs;
+        self.rot_buf = new;
+        self.rot_next = next;
+        r
+    }
+
+    /// The corners of `v` in list order with their outgoing and incoming neighbours (as
+    /// [`Self::gather`]), on the stack: `None` if `v` has more than `INLINE` corners.
+    #[inline]
+    fn gather_inline(&self, v: u32) -> Option<InlineFan> {
+        debug_assert!(self.dirty.is_empty(), "corner lists read before sync_lists");
+        let s = self.slots.get(v as usize)?;
+        let n = s.n as usize;
+        if n > INLINE {
+            return None;
+        }
+        let (mut c, mut o, mut i) = ([NONE; INLINE], [NONE; INLINE], [NONE; INLINE]);
+        for j in 0..n {
+            let x = s.a[n - 1 - j];
+            c[j] = x;
+            o[j] = self.corners[step(x, 1) as usize];
+            i[j] = self.corners[step(x, 3) as usize];
+        }
+        Some((n, c, o, i))
+    }
+
+    /// The new corners (+1, +2, +3 from `v`) of each face of a rotation around `v`, from the
+    /// old state, and for each corner the index of the face it takes its far corner from
+    /// (`next_around` un-rotating, `prev_around` rotating).
+    fn rotation_plan(
+        &self,
+        v: u32,
+        fan: &Fan,
+        forward: bool,
+        new: &mut [[u32; 3]],
+        next: &mut [u32],
+    ) -> Result<(), RecordFault> {
+        for (j, &c) in fan.c.iter().enumerate() {
             let g = if forward { fan.pred(j) } else { fan.succ(j) };
             let Some(gi) = g else {
-                fault = Some(RecordFault::Border { vertex: v });
-                break;
+                return Err(RecordFault::Border { vertex: v });
             };
-            next.push(gi as u32);
-            let g = cs[gi];
-            let far = self.corners[step(g, 2) as usize];
+            next[j] = gi as u32;
+            let far = self.corners[step(fan.c[gi], 2) as usize];
             let q = |i| self.corners[step(c, i) as usize];
-            new.push(if forward { [far, q(1), q(2)] } else { [q(2), q(3), far] });
+            new[j] = if forward { [far, q(1), q(2)] } else { [q(2), q(3), far] };
         }
-        (self.check_out, self.check_inn) = (o, i);
-        if let Some(e) = fault {
-            self.scratch2 = cs;
-            self.rot_buf = new;
-            self.rot_next = next;
-            return Err(e);
-        }
-        // Recorded as one `Change::Rotation` when the `next_around` steps from the first
+        Ok(())
+    }
+
+    /// Rewrites the faces of a rotation planned by [`Self::rotation_plan`] (corners `cs` of
+    /// `v`, list order).
+    fn rotation_apply(&mut self, v: u32, cs: &[u32], new: &[[u32; 3]], next: &[u32], forward: bool, validate: bool) {
+        // Recorded as one `journal::ROTATION` when the `next_around` steps from the first
         // corner visit every corner once and close (as they do around a valid interior
         // vertex; anything else is recorded corner by corner, and refused by the check).
         let was_recording = self.recording;
@@ -995,42 +1088,33 @@ impl LevelMesh {
                 }
             }
             if steps == n {
-                let mut order = [NONE; 4];
-                let mut filled = 0;
+                self.journal.push(journal::ROTATION | (n as u32) << journal::SHIFT);
                 let mut j = 0usize;
-                for k in 0..n {
-                    let c = cs[j];
+                for _ in 0..n {
+                    self.journal.push(cs[j]);
                     j = next[j] as usize;
-                    if k < 3 {
-                        order[k] = c;
-                        if k == 2 || k + 1 == n {
-                            self.journal.push(Change::Rotation { n: n as u32, c: [order[0], order[1], order[2]] });
-                            order = [NONE; 4];
-                        }
-                    } else {
-                        order[filled] = c;
-                        filled += 1;
-                        if filled == 4 || k + 1 == n {
-                            self.journal.push(Change::More { c: order });
-                            order = [NONE; 4];
-                            filled = 0;
-                        }
-                    }
                 }
                 self.recording = false;
             }
         }
-        self.rot_next = next;
-        for (&c, n) in cs.iter().zip(&new) {
-            let mut q = self.face(c / 4);
+        for (&c, n) in cs.iter().zip(new) {
+            let f = c / 4;
+            if !forward && !self.recording && self.unrotate_face(c, *n) {
+                // the new corners are distinct: no face check needed
+                if validate {
+                    self.touched_valence.push(n[0]);
+                }
+                continue;
+            }
+            let mut q = self.face(f);
             for (i, &w) in n.iter().enumerate() {
                 q[step(c, i as u32 + 1) as usize & 3] = w;
             }
-            self.reface(c / 4, q);
+            self.reface(f, q);
             if validate {
                 // the new neighbour across the face's outgoing edge gained a corner
                 self.touched_valence.push(n[0]);
-                self.touched_faces.push(c / 4);
+                self.touched_faces.push(f);
             }
         }
         self.recording = was_recording;
@@ -1054,9 +1138,58 @@ impl LevelMesh {
             // `v`'s faces) and gains one per `t`: its valence is the one thing to check.
             self.touch_check(v);
         }
-        self.scratch2 = cs;
-        self.rot_buf = new;
-        Ok(())
+    }
+
+    /// The un-rotation of the face of corner `c` (of the centre `v`), `(v, a, b, e)` from
+    /// `c` becoming `new = (b, e, d)` after `v`, when `v, a, b, e, d` are distinct (true
+    /// otherwise): then [`Self::reface`] renames `b`'s corner and `e`'s in place, adds
+    /// `d`'s and removes `a`'s, which is all this does, without searching for them, and the
+    /// new face has four distinct corners. Not recorded (the caller records the rotation).
+    #[inline]
+    fn unrotate_face(&mut self, c: u32, new: [u32; 3]) -> bool {
+        let (p1, p2, p3) = (step(c, 1), step(c, 2), step(c, 3));
+        let (v, a, b, e) =
+            (self.corners[c as usize], self.corners[p1 as usize], self.corners[p2 as usize], self.corners[p3 as usize]);
+        let d = new[2];
+        if new[0] != b
+            || new[1] != e
+            || v == a
+            || v == b
+            || v == e
+            || v == d
+            || a == b
+            || a == e
+            || a == d
+            || b == e
+            || b == d
+            || e == d
+        {
+            return false;
+        }
+        debug_assert!(!self.recording);
+        // in reface's order: the renames (or, were a corner missing from its list, an
+        // addition and a removal), the addition, then the removal of `a`'s corner
+        let b_renamed = self.list_rename(b, p2, p1);
+        if !b_renamed {
+            self.list_push(b, p1);
+        }
+        let e_renamed = self.list_rename(e, p3, p2);
+        if !e_renamed {
+            self.list_push(e, p2);
+        }
+        self.list_push(d, p3);
+        self.list_remove(a, p1);
+        if !b_renamed {
+            self.list_remove(b, p2);
+        }
+        if !e_renamed {
+            self.list_remove(e, p3);
+        }
+        self.corners[p1 as usize] = b;
+        self.corners[p2 as usize] = e;
+        self.corners[p3 as usize] = d;
+        self.touch_f(c / 4);
+        true
     }
 
     /// Rotates the edge from corner `corner` of `face` (refining direction of the record;
@@ -1123,7 +1256,13 @@ impl LevelMesh {
     fn set_pos(&mut self, v: u32, p: [i32; 3]) {
         if self.recording {
             let o = self.pos[v as usize];
-            self.journal.push(Change::Pos { v, d: std::array::from_fn(|a| p[a].wrapping_sub(o[a])) });
+            let d: [i32; 3] = std::array::from_fn(|a| p[a].wrapping_sub(o[a]));
+            if d.iter().all(|&x| x == x as i16 as i32) {
+                let h = |x: i32| x as u16 as u32;
+                self.journal.extend_from_slice(&[journal::POS16 | h(d[2]) << 16, v, h(d[0]) | h(d[1]) << 16]);
+            } else {
+                self.journal.extend_from_slice(&[journal::POS, v, d[0] as u32, d[1] as u32, d[2] as u32]);
+            }
         }
         self.pos[v as usize] = p;
     }
@@ -1132,75 +1271,133 @@ impl LevelMesh {
     /// reverse order. They must be the changes recorded from this very level (forward) or to
     /// it (backward), which is what makes the replay exact without any check. The corner
     /// lists are left behind (see `dirty`).
-    pub fn replay(&mut self, changes: &[Change], forward: bool) {
+    pub fn replay(&mut self, changes: &[u32], forward: bool) {
         debug_assert!(!self.recording);
         if forward {
             let mut at = 0;
             while at < changes.len() {
-                let ch = changes[at];
-                at += 1;
-                match ch {
-                    Change::Corner { c, x } => self.replay_corner(c, x),
-                    Change::Rotation { n, c } => {
-                        let m = more_entries(n).min(changes.len() - at);
-                        self.replay_rotation(n, c, &changes[at..at + m], true);
-                        at += m;
-                    }
-                    // read with their `Rotation`
-                    Change::More { .. } => {}
-                    Change::Pos { v, d } => {
-                        let p = &mut self.pos[v as usize];
-                        *p = std::array::from_fn(|a| p[a].wrapping_add(d[a]));
-                        self.touch_v(v);
-                    }
-                    Change::PushVertex { p } => {
-                        self.push_vertex(p);
-                    }
-                    Change::PushFace { q } => {
-                        let f = self.face_count();
-                        for c in 4 * f..4 * f + 4 {
-                            self.mark_dirty(c);
-                        }
-                        self.corners.extend_from_slice(&q);
-                        self.touch_f(f);
-                    }
-                }
+                let len = journal::len(changes[at]);
+                let Some(e) = changes.get(at..at + len).filter(|_| len > 0) else {
+                    debug_assert!(false, "a malformed journal at word {at}");
+                    return;
+                };
+                self.replay_entry::<true>(e);
+                at += len;
             }
         } else {
-            for (at, ch) in changes.iter().enumerate().rev() {
-                match *ch {
-                    Change::Corner { c, x } => self.replay_corner(c, x),
-                    Change::Rotation { n, c } => {
-                        let m = more_entries(n).min(changes.len() - at - 1);
-                        self.replay_rotation(n, c, &changes[at + 1..at + 1 + m], false);
-                    }
-                    // read with their `Rotation` (which comes after them backwards)
-                    Change::More { .. } => {}
-                    Change::Pos { v, d } => {
-                        let p = &mut self.pos[v as usize];
-                        *p = std::array::from_fn(|a| p[a].wrapping_sub(d[a]));
-                        self.touch_v(v);
-                    }
-                    Change::PushVertex { .. } => {
-                        // the slot stays: the lists are behind
-                        self.pos.pop();
-                        self.touch_v(self.vertex_count());
-                    }
-                    Change::PushFace { .. } => {
-                        let f = self.face_count() - 1;
-                        for c in 4 * f..4 * f + 4 {
-                            self.mark_dirty(c);
-                        }
-                        self.corners.truncate(4 * f as usize);
-                        self.touch_f(f);
-                    }
+            // Backwards, entry by entry from the last. Moves of positions are undone on the
+            // way to the last entry instead: they commute with every other change of their
+            // transition (a transition's moves come first and, like its split's move of
+            // `k`, move vertices that exist before it; nothing else reads positions). The
+            // other entries' starts are kept (on the stack for the usual few).
+            let mut starts = [0u32; 16];
+            let mut undo = std::mem::take(&mut self.undo);
+            undo.clear();
+            let (mut at, mut n) = (0, 0);
+            while at < changes.len() {
+                let tag = changes[at];
+                let len = journal::len(tag);
+                if len == 0 || at + len > changes.len() {
+                    debug_assert!(false, "a malformed journal at word {at}");
+                    break;
                 }
+                if tag & 7 == journal::POS16 {
+                    let (v, d) = journal::pos16(tag, changes[at + 1], changes[at + 2]);
+                    self.replay_pos(v, d, false);
+                } else if tag & 7 == journal::POS {
+                    let (v, d) = journal::pos(&changes[at + 1..at + 5]);
+                    self.replay_pos(v, d, false);
+                } else {
+                    if n < starts.len() {
+                        starts[n] = at as u32;
+                    } else {
+                        undo.push(at as u32);
+                    }
+                    n += 1;
+                }
+                at += len;
             }
+            for &a in undo.iter().rev().chain(starts[..n.min(starts.len())].iter().rev()) {
+                let a = a as usize;
+                let len = journal::len(changes[a]);
+                self.replay_entry::<false>(&changes[a..a + len]);
+            }
+            self.undo = undo;
         }
     }
 
-    /// Replays a [`Change::Rotation`] of `n` corners (`head` and `more`) forward (the
-    /// recorded un-rotation) or backward (its inverse, the rotation).
+    /// Room to replay backwards, without allocating, any transition of up to `words` words
+    /// of journal (each entry has 3 words or more).
+    pub fn reserve_undo(&mut self, words: usize) {
+        let n = (words / 3 + 1).saturating_sub(16);
+        self.undo.reserve(n.saturating_sub(self.undo.len()));
+    }
+
+    /// Replays one journal entry `e` (of its kind's length) forward or backward.
+    #[inline(always)]
+    fn replay_entry<const FORWARD: bool>(&mut self, e: &[u32]) {
+        let forward = FORWARD;
+        let tag = e[0];
+        match (tag & 7, e) {
+            (journal::CORNERS, [_, x, cs @ ..]) => {
+                for &c in cs {
+                    self.replay_corner(c, *x);
+                }
+            }
+            (journal::POS, &[_, ref w @ ..]) if w.len() == 4 => {
+                let (v, d) = journal::pos(w);
+                self.replay_pos(v, d, forward);
+            }
+            (journal::POS16, &[_, v, dxy]) => {
+                let (v, d) = journal::pos16(tag, v, dxy);
+                self.replay_pos(v, d, forward);
+            }
+            (journal::PUSH_VERTEX, &[_, x, y, z]) => {
+                if forward {
+                    self.push_vertex([x as i32, y as i32, z as i32]);
+                } else {
+                    // the slot stays: the lists are behind
+                    self.pos.pop();
+                    self.touch_v(self.vertex_count());
+                }
+            }
+            (journal::PUSH_FACE, &[_, q0, q1, q2, q3]) => {
+                if forward {
+                    let f = self.face_count();
+                    for c in 4 * f..4 * f + 4 {
+                        self.mark_dirty(c);
+                    }
+                    self.corners.extend_from_slice(&[q0, q1, q2, q3]);
+                    self.touch_f(f);
+                } else {
+                    let f = self.face_count() - 1;
+                    for c in 4 * f..4 * f + 4 {
+                        self.mark_dirty(c);
+                    }
+                    self.corners.truncate(4 * f as usize);
+                    self.touch_f(f);
+                }
+            }
+            (journal::ROTATION, [_, cs @ ..]) => self.replay_rotation(cs, forward),
+            _ => debug_assert!(false, "a journal entry of the wrong length: {e:?}"),
+        }
+    }
+
+    /// Moves vertex `v` by `d` (forward) or back.
+    #[inline]
+    fn replay_pos(&mut self, v: u32, d: [i32; 3], forward: bool) {
+        if let Some(p) = self.pos.get_mut(v as usize) {
+            *p = if forward {
+                std::array::from_fn(|a| p[a].wrapping_add(d[a]))
+            } else {
+                std::array::from_fn(|a| p[a].wrapping_sub(d[a]))
+            };
+        }
+        self.touch_v(v);
+    }
+
+    /// Replays a [`journal::ROTATION`] of the corners `cs` forward (the recorded
+    /// un-rotation) or backward (its inverse, the rotation).
     ///
     /// The corners `c_0 .. c_(n-1)` of the centre `v`, in `next_around` order, are in
     /// distinct faces `F_j = (v, a_j, b_j, e_j)` (read from `c_j`) with `a_(j+1) = e_j`
@@ -1212,18 +1409,9 @@ impl LevelMesh {
     /// other way, with the first from the third corner of `F_(j-1)` (`e_(j-1) = a_j`): the
     /// faces before. Both are done in place, face after face, keeping the one entry the
     /// last face reads of the first (already rewritten) face.
-    fn replay_rotation(&mut self, n: u32, head: [u32; 3], more: &[Change], forward: bool) {
-        let n = (n as usize).min(3 + 4 * more.len());
-        let corner = |j: usize| {
-            if j < 3 {
-                head[j]
-            } else {
-                match more[(j - 3) / 4] {
-                    Change::More { c } => c[(j - 3) % 4],
-                    _ => NONE,
-                }
-            }
-        };
+    fn replay_rotation(&mut self, cs: &[u32], forward: bool) {
+        let n = cs.len();
+        let corner = |j: usize| cs[j];
         let at = |m: &Self, c: u32| m.corners.get(c as usize).copied().unwrap_or(NONE);
         if n == 0 {
             return;
@@ -1523,8 +1711,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn change_is_compact() {
-        assert_eq!(std::mem::size_of::<super::Change>(), 20);
+    fn journal_entries_have_their_lengths() {
+        use super::journal::*;
+        assert_eq!(len(CORNERS | 3 << SHIFT), 5);
+        assert_eq!(len(POS16), 3);
+        assert_eq!(len(ROTATION | 4 << SHIFT), 5);
+        assert_eq!(len(7), 0);
     }
 
     /// An `n` by `n` grid of quads, every vertex at the same grid point.

@@ -19,7 +19,7 @@ mod stream;
 pub use stream::LodStream;
 
 use crate::format::header::{ChunkEntry, DecodeLimits, Header};
-use crate::format::mesh::{Change, LevelMesh};
+use crate::format::mesh::LevelMesh;
 use crate::format::records::{parse, Parsed};
 use crate::format::{coarse_step, DecodeError, DecodeErrorKind, Quant};
 use crate::QuadMesh;
@@ -100,7 +100,8 @@ pub struct Lod {
 /// The changes of a chunk's first transitions, in the refining direction.
 #[derive(Debug, Default)]
 struct Replay {
-    changes: Vec<Change>,
+    /// The journal words (see `format::mesh::journal`).
+    changes: Vec<u32>,
     /// End of each recorded transition's changes (transition `t` is
     /// `ends[t - 1]..ends[t]`, from 0 for the first).
     ends: Vec<u32>,
@@ -435,13 +436,24 @@ impl Lod {
         parsed.transitions.shrink_to_fit();
         // The chunk's records are parsed whole: its end counts are what they add up to, and
         // so within a constant factor of its bytes. Room for its level, and for its recorded
-        // changes (some 7 per record and one per move in the files of this crate's writer;
-        // at most one per byte of the chunk is made in advance), is made once rather than
-        // by repeated growth.
-        self.mesh.reserve(e.vertices_end, e.quads_end);
+        // changes (at most four words per byte of the chunk in advance), is made once rather
+        // than by repeated growth. When the full level's mesh (some 44 bytes per vertex and
+        // 16 per quad) takes at most 64 bytes per byte of the file, room for it is made at
+        // once instead: growing chunk by chunk copies the mesh's arrays over and over, and
+        // the full level of a valid file is well within that (this crate's writer spends
+        // some 25 bytes per quad).
+        let h = &self.header;
+        let full = 44 * h.vertices_full as u64 + 16 * h.quads_full as u64;
+        if full <= 64 * self.data.len() as u64 {
+            self.mesh.reserve(h.vertices_full.max(e.vertices_end), h.quads_full.max(e.quads_end));
+        } else {
+            self.mesh.reserve(e.vertices_end, e.quads_end);
+        }
         if self.replay[c].ends.is_empty() {
-            let guess = 7 * parsed.records.len() + parsed.moves.len();
-            self.replay[c].changes.reserve(guess.min(self.zbuf.len()));
+            // journal words: some 16 per record and 3 per move (at most 4 per byte of the
+            // chunk in advance)
+            let guess = 16 * parsed.records.len() + 3 * parsed.moves.len();
+            self.replay[c].changes.reserve(guess.min(4 * self.zbuf.len()));
             self.replay[c].ends.reserve(parsed.transitions.len());
         }
         self.loaded[c] = true;
@@ -494,7 +506,9 @@ impl Lod {
             // of rotations around a vertex of high valence) keeps its remaining transitions
             // unrecorded, checked and looked up on every pass instead.
             let header = &self.header;
-            let budget = 16 * (4 * header.quads_full as usize + header.vertices_full as usize) + 4096;
+            // (in journal words: 80 per corner or vertex, the bytes of 16 elementary changes
+            // of 20 bytes each)
+            let budget = 80 * (4 * header.quads_full as usize + header.vertices_full as usize) + 20480;
             let mut record = swapped;
             let mut failed = None;
             for i in a..b {
@@ -524,7 +538,7 @@ impl Lod {
             if record {
                 let rp = &mut self.replay[c];
                 self.recorded += rp.changes.len() - start;
-
+                self.mesh.reserve_undo(rp.changes.len() - start);
                 rp.ends.push(rp.changes.len() as u32);
                 self.validated[c] = t as u32 + 1;
                 if rp.ends.len() + 1 == self.parsed[c].transitions.len() {
