@@ -605,6 +605,10 @@ impl LevelMesh {
     /// Applies the moves forward (`sign` 1, refining) or backward (-1) with coarse step `s`;
     /// all or nothing.
     pub fn apply_moves(&mut self, moves: &[Move], s: i64, sign: i64) -> Result<(), RecordFault> {
+        if self.recording {
+            // at most five journal words each
+            self.journal.reserve(5 * moves.len());
+        }
         // one pass; a refused move undoes the ones before it, newest first (exact)
         for (j, m) in moves.iter().enumerate() {
             match self.check_vertex_id(m.v).and_then(|()| self.on_grid(m.v, self.moved(m, s, sign))) {
@@ -1252,12 +1256,14 @@ impl LevelMesh {
     }
 
     /// Moves vertex `v` to `p` (recorded).
-    #[inline]
+    #[inline(always)]
     fn set_pos(&mut self, v: u32, p: [i32; 3]) {
         if self.recording {
             let o = self.pos[v as usize];
             let d: [i32; 3] = std::array::from_fn(|a| p[a].wrapping_sub(o[a]));
-            if d.iter().all(|&x| x == x as i16 as i32) {
+            // each in -2^15 .. 2^15
+            let wide = |x: i32| x.wrapping_add(0x8000) as u32;
+            if (wide(d[0]) | wide(d[1]) | wide(d[2])) >> 16 == 0 {
                 let h = |x: i32| x as u16 as u32;
                 self.journal.extend_from_slice(&[journal::POS16 | h(d[2]) << 16, v, h(d[0]) | h(d[1]) << 16]);
             } else {

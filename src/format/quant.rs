@@ -53,7 +53,13 @@ impl Quant {
 /// The coarse step of a level with `quads` quads (spec §8.4):
 /// `max(1, isqrt(step_full² · quads_full / quads))`, in integers.
 pub fn coarse_step(step_full: u32, quads_full: u32, quads: u32) -> i64 {
-    let n = (step_full as u128 * step_full as u128 * quads_full as u128) / quads.max(1) as u128;
+    let sq = step_full as u64 * step_full as u64;
+    // the same integers in u64 when the product fits (the usual case: one division of the
+    // reader's per-level work rather than a 128-bit one)
+    if let Some(p) = sq.checked_mul(quads_full as u64) {
+        return ((p / quads.max(1) as u64).isqrt() as i64).max(1);
+    }
+    let n = (sq as u128 * quads_full as u128) / quads.max(1) as u128;
     (n.isqrt() as i64).max(1)
 }
 
