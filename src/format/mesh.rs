@@ -1081,7 +1081,7 @@ impl LevelMesh {
         // corner visit every corner once and close (as they do around a valid interior
         // vertex; anything else is recorded corner by corner, and refused by the check).
         let was_recording = self.recording;
-        if self.recording && !forward {
+        if self.recording && !forward && !cs.is_empty() {
             let n = cs.len();
             let (mut j, mut steps) = (0usize, 0usize);
             loop {
