@@ -1282,7 +1282,17 @@ impl LevelMesh {
         if forward {
             let mut at = 0;
             while at < changes.len() {
-                let len = journal::len(changes[at]);
+                let tag = changes[at];
+                // the most frequent entry first
+                if tag & 7 == journal::POS16 {
+                    if let Some(&[v, dxy]) = changes.get(at + 1..at + 3) {
+                        let (v, d) = journal::pos16(tag, v, dxy);
+                        self.replay_pos(v, d, true);
+                    }
+                    at += 3;
+                    continue;
+                }
+                let len = journal::len(tag);
                 let Some(e) = changes.get(at..at + len).filter(|_| len > 0) else {
                     debug_assert!(false, "a malformed journal at word {at}");
                     return;
@@ -1302,15 +1312,20 @@ impl LevelMesh {
             let (mut at, mut n) = (0, 0);
             while at < changes.len() {
                 let tag = changes[at];
+                if tag & 7 == journal::POS16 {
+                    if let Some(&[v, dxy]) = changes.get(at + 1..at + 3) {
+                        let (v, d) = journal::pos16(tag, v, dxy);
+                        self.replay_pos(v, d, false);
+                    }
+                    at += 3;
+                    continue;
+                }
                 let len = journal::len(tag);
                 if len == 0 || at + len > changes.len() {
                     debug_assert!(false, "a malformed journal at word {at}");
                     break;
                 }
-                if tag & 7 == journal::POS16 {
-                    let (v, d) = journal::pos16(tag, changes[at + 1], changes[at + 2]);
-                    self.replay_pos(v, d, false);
-                } else if tag & 7 == journal::POS {
+                if tag & 7 == journal::POS {
                     let (v, d) = journal::pos(&changes[at + 1..at + 5]);
                     self.replay_pos(v, d, false);
                 } else {
@@ -1415,6 +1430,7 @@ impl LevelMesh {
     /// other way, with the first from the third corner of `F_(j-1)` (`e_(j-1) = a_j`): the
     /// faces before. Both are done in place, face after face, keeping the one entry the
     /// last face reads of the first (already rewritten) face.
+    #[inline]
     fn replay_rotation(&mut self, cs: &[u32], forward: bool) {
         let n = cs.len();
         let corner = |j: usize| cs[j];
@@ -1442,17 +1458,23 @@ impl LevelMesh {
     }
 
     /// Sets the corners after `c` in its face to `new` (a replay: the lists follow later).
-    #[inline]
+    #[inline(always)]
     fn replay_face_rest(&mut self, c: u32, new: [u32; 3]) {
+        let b = (c & !3) as usize;
+        let Some(&[q0, q1, q2, q3]) = self.corners.get(b..b + 4) else {
+            return;
+        };
+        let mut q = [q0, q1, q2, q3];
         for (i, &w) in new.iter().enumerate() {
             let x = step(c, i as u32 + 1);
-            if let Some(&old) = self.corners.get(x as usize) {
-                if old != w {
-                    self.mark_dirty(x);
-                    self.corners[x as usize] = w;
-                }
+            let k = (x & 3) as usize;
+            if q[k] != w {
+                // (the corners still hold the old vertex here)
+                self.mark_dirty(x);
+                q[k] = w;
             }
         }
+        self.corners[b..b + 4].copy_from_slice(&q);
         self.touch_f(c / 4);
     }
 
