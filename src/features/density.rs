@@ -160,20 +160,8 @@ mod tests {
     use super::*;
 
     fn grid(n: u32) -> TriMesh {
-        let mut p = Vec::new();
-        for j in 0..=n {
-            for i in 0..=n {
-                p.push(DVec3::new(i as f64, j as f64, 0.0));
-            }
-        }
-        let mut f = Vec::new();
-        for j in 0..n {
-            for i in 0..n {
-                let a = j * (n + 1) + i;
-                f.push([a, a + 1, a + n + 2]);
-                f.push([a, a + n + 2, a + n + 1]);
-            }
-        }
+        let (p, q) = crate::mesh::test_grid(n, n);
+        let f: Vec<[u32; 3]> = q.iter().flat_map(|&[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
         TriMesh::from_faces(p, &f).unwrap()
     }
 

@@ -513,19 +513,7 @@ pub(crate) mod tests {
 
     /// An `n` x `m` grid of unit quads in the z = 0 plane.
     pub(crate) fn grid(n: u32, m: u32) -> QuadMesh {
-        let mut p = Vec::new();
-        for j in 0..=m {
-            for i in 0..=n {
-                p.push(DVec3::new(i as f64, j as f64, 0.0));
-            }
-        }
-        let mut f = Vec::new();
-        for j in 0..m {
-            for i in 0..n {
-                let a = j * (n + 1) + i;
-                f.push([a, a + 1, a + n + 2, a + n + 1]);
-            }
-        }
+        let (p, f) = crate::mesh::test_grid(n, m);
         QuadMesh::from_faces(p, &f).unwrap()
     }
 
