@@ -125,6 +125,15 @@ fn table_cloth_circle_still_reads_as_a_circle_at_40_quads() {
     assert!(on < angles.len(), "{on} vs {}", angles.len());
 }
 
+/// A user polyline from `a` to `b` in `pieces` equal segments.
+fn straight_user_line(a: DVec3, b: DVec3, pieces: u32) -> FeatureLine {
+    FeatureLine {
+        points: (0..=pieces).map(|i| a.lerp(b, f64::from(i) / f64::from(pieces))).collect(),
+        closed: false,
+        source: FeatureSource::User,
+    }
+}
+
 /// A user line along the diagonal of a flat grid: no edge follows it, every quad it crosses is
 /// the Fig. 5 case (its diagonal lies on the line). It must end up covered by edges, and no
 /// quad may straddle it with two opposite corners on it.
@@ -132,11 +141,7 @@ fn table_cloth_circle_still_reads_as_a_circle_at_40_quads() {
 fn a_user_line_across_a_grid_is_enforced_and_no_quad_straddles_it() {
     let m0 = common::grid(24, 24);
     let (a, b) = (DVec3::new(2.0, 2.0, 0.0), DVec3::new(22.0, 22.0, 0.0));
-    let line = FeatureLine {
-        points: (0..=20).map(|i| a.lerp(b, i as f64 / 20.0)).collect(),
-        closed: false,
-        source: FeatureSource::User,
-    };
+    let line = straight_user_line(a, b, 20);
     let guides = Guides { lines: vec![line.clone()], ..Guides::default() };
     let with = simplify(&m0, None, Options::default(), &guides, 80);
     let without = simplify(&m0, None, Options::default(), &Guides::default(), 80);
@@ -174,11 +179,7 @@ fn a_user_line_across_a_grid_is_enforced_and_no_quad_straddles_it() {
 fn a_short_line_is_released_once_the_mesh_is_coarser_than_it() {
     let m0 = common::grid(24, 24);
     let (a, b) = (DVec3::new(10.0, 12.0, 0.0), DVec3::new(13.0, 12.0, 0.0));
-    let line = FeatureLine {
-        points: (0..=3).map(|i| a.lerp(b, i as f64 / 3.0)).collect(),
-        closed: false,
-        source: FeatureSource::User,
-    };
+    let line = straight_user_line(a, b, 3);
     let guides = Guides { lines: vec![line], ..Guides::default() };
     let keep = Options { feature_min_length_rel_mu: 0.0, ..Options::default() };
     // fine: mu ~ 1.3 < 3 / 2, the line is still enforced

@@ -1273,6 +1273,17 @@ impl LevelMesh {
         self.pos[v as usize] = p;
     }
 
+    /// Replays (`forward`) or undoes the [`journal::POS16`] entry that `e` starts with;
+    /// returns its length in words.
+    #[inline(always)]
+    fn replay_pos16(&mut self, e: &[u32], forward: bool) -> usize {
+        if let Some(&[tag, v, dxy]) = e.get(..3) {
+            let (v, d) = journal::pos16(tag, v, dxy);
+            self.replay_pos(v, d, forward);
+        }
+        3
+    }
+
     /// Replays recorded changes: forward (refining) in order, or backward (coarsening) in
     /// reverse order. They must be the changes recorded from this very level (forward) or to
     /// it (backward), which is what makes the replay exact without any check. The corner
@@ -1285,11 +1296,7 @@ impl LevelMesh {
                 let tag = changes[at];
                 // the most frequent entry first
                 if tag & 7 == journal::POS16 {
-                    if let Some(&[v, dxy]) = changes.get(at + 1..at + 3) {
-                        let (v, d) = journal::pos16(tag, v, dxy);
-                        self.replay_pos(v, d, true);
-                    }
-                    at += 3;
+                    at += self.replay_pos16(&changes[at..], true);
                     continue;
                 }
                 let len = journal::len(tag);
@@ -1313,11 +1320,7 @@ impl LevelMesh {
             while at < changes.len() {
                 let tag = changes[at];
                 if tag & 7 == journal::POS16 {
-                    if let Some(&[v, dxy]) = changes.get(at + 1..at + 3) {
-                        let (v, d) = journal::pos16(tag, v, dxy);
-                        self.replay_pos(v, d, false);
-                    }
-                    at += 3;
+                    at += self.replay_pos16(&changes[at..], false);
                     continue;
                 }
                 let len = journal::len(tag);

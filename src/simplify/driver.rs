@@ -58,8 +58,6 @@ pub struct Simplifier {
     pub(crate) rq_refused: Vec<bool>,
     pub(crate) mark: Vec<u8>,
     pub(crate) dirty: Vec<u32>,
-    /// The marks of `dirty`, taken by [`Self::refresh_queues`] (a buffer kept for reuse).
-    pub(crate) dirty_kinds: Vec<u8>,
     /// Per collapse and rotation id: the [`Self::refresh_queues`] call that last evaluated it.
     pub(crate) cq_seen: Vec<u32>,
     pub(crate) rq_seen: Vec<u32>,
@@ -427,9 +425,6 @@ impl Simplifier {
     /// its visits, and skipping the later ones gives the same queues as making them.
     fn refresh_queues(&mut self) {
         let mut dirty = std::mem::take(&mut self.dirty);
-        let mut kinds = std::mem::take(&mut self.dirty_kinds);
-        kinds.clear();
-        kinds.extend(dirty.iter().map(|&v| std::mem::take(&mut self.mark[v as usize])));
         self.refresh_epoch = self.refresh_epoch.wrapping_add(1);
         if self.refresh_epoch == 0 {
             // (after 2^32 calls: stamps of the first epoch could read as current)
@@ -446,17 +441,21 @@ impl Simplifier {
                 2
             }
         };
+        // (refreshing marks nothing, so the marks are read in every pass and cleared after)
         for pass in 0..3 {
-            for (&v, &kind) in dirty.iter().zip(&kinds) {
+            for &v in &dirty {
+                let kind = self.mark[v as usize];
                 if class(kind) != pass || !self.m.vertex_alive(v) {
                     continue;
                 }
                 self.refresh_around(v, kind & TOPO != 0, kind & (TOPO | BIG_MOVE) != 0);
             }
         }
+        for &v in &dirty {
+            self.mark[v as usize] = 0;
+        }
         dirty.clear();
         self.dirty = dirty;
-        self.dirty_kinds = kinds;
     }
 
     /// The candidates of [`Self::refresh_queues`] around `v`, each once per call.
@@ -474,12 +473,7 @@ impl Simplifier {
                 self.refresh_collapse(CollapseElem::Edge(c), force, epoch);
                 if rotations {
                     for s in [Spin::Ccw, Spin::Cw] {
-                        let e = RotateElem::Edge(c, s);
-                        let id = self.ids.rotate(e) as usize;
-                        if self.rq_seen[id] != epoch {
-                            self.rq_seen[id] = epoch;
-                            self.push_rotate(e, force);
-                        }
+                        self.refresh_rotate(RotateElem::Edge(c, s), force, epoch);
                     }
                 }
             } else {
@@ -503,6 +497,15 @@ impl Simplifier {
         if self.cq_seen[id] != epoch {
             self.cq_seen[id] = epoch;
             self.push_collapse(e, force);
+        }
+    }
+
+    #[inline]
+    fn refresh_rotate(&mut self, e: RotateElem, force: bool, epoch: u32) {
+        let id = self.ids.rotate(e) as usize;
+        if self.rq_seen[id] != epoch {
+            self.rq_seen[id] = epoch;
+            self.push_rotate(e, force);
         }
     }
 

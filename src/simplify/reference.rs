@@ -480,7 +480,8 @@ mod tests {
         assert_eq!(alive(&c, [4.0, 0.0, 0.0]), Some(true)); // the long line's turn
         assert_eq!(alive(&c, [0.0, 0.0, 0.0]), Some(true)); // its end
         assert_eq!(alive(&c, [0.0, 1.0, 0.0]), Some(true)); // the border's end
-                                                            // points on the spur now belong to no live line; those on the border still do
+
+        // points on the spur now belong to no live line; those on the border still do
         assert!(c.live_segment_near(DVec3::new(2.0, 0.5, 0.0), 1e-9).is_none());
         assert!(c.live_segment_near(DVec3::new(2.5, 1.0, 0.0), 1e-9).is_some());
         assert!(c.retire_shorter_than(100.0));

@@ -151,7 +151,6 @@ impl Simplifier {
             cq_seen: vec![0; ids.collapse_count()],
             rq_seen: vec![0; ids.rotate_count(nv)],
             refresh_epoch: 0,
-            dirty_kinds: Vec::new(),
             mark: vec![0; nv],
             sched: vec![0; nv],
             seen: vec![0; nv],

@@ -220,29 +220,25 @@ impl Simplifier {
         let (r, safe, near) = self.relaxed_and_safe(v);
         let d = r - x;
         let relax = self.opts.relaxation;
+        // the full step: with over-relaxation, `d / relax`
+        let full = relax.max(1.0);
         // Over-relaxation only where it is safe (see [`Options::relaxation`]): not along a
         // curve, not for a step long against the distance to the nearest neighbour, and not
         // where the springs pull mostly out of the tangent plane (the surface is curved at
         // the scale of the quads, as at the bunny's ear tips, which an overshooting step
         // slides the vertices off).
-        let plain = |d: DVec3, dn: f64| {
-            relax > 1.0
-                && (d.length_squared() > (NEAR_STEP * near).powi(2) || dn * dn > CURVED_PULL * d.length_squared())
-        };
         let (p, over) = match self.cons[v as usize] {
             Constraint::Free(t) => {
                 let n = self.reference.normal[t as usize];
                 let dn = d.dot(n);
                 let dt = d - n * dn;
-                if plain(d, dn) {
-                    (x + dt / relax, false)
-                } else {
-                    (x + dt, relax > 1.0)
-                }
+                let dd = d.length_squared();
+                let over = relax > 1.0 && dd <= (NEAR_STEP * near).powi(2) && dn * dn <= CURVED_PULL * dd;
+                (x + if over { dt } else { dt / full }, over)
             }
             Constraint::Curve(s) => {
                 let u = self.curves.direction(s);
-                (x + u * (d.dot(u) / relax.max(1.0)), false)
+                (x + u * (d.dot(u) / full), false)
             }
             Constraint::Pinned => (x, false),
         };

@@ -239,7 +239,8 @@ impl WorkMesh {
     /// True if moving `v` to `to` makes more corners of its quads fold back (a corner
     /// triangle's normal against its quad's normal) than before. [`Self::would_flip_one`]
     /// sees only a quad's vector area, which a thin quad lying along a feature line can keep
-    /// while it folds over itself; vertices sliding along lines are checked with this too.
+    /// while it folds over itself; vertices sliding along lines, and over-relaxed free
+    /// vertices, are checked with this too.
     pub fn would_fold(&self, v: u32, to: DVec3) -> bool {
         let folded = |p: [DVec3; 4]| {
             let n = quad_normal(p);
