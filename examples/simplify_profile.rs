@@ -4,7 +4,8 @@
 //! bunny to 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
 //! `valgrind --tool=callgrind` it shows where the simplifier spends its instructions.
 //! Environment variables `QUADLOD_SPREAD`, `QUADLOD_LOCAL_ITERATIONS` and
-//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_RELAXATION`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning); `--stats` also prints
+//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_RELAXATION`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning), and
+//! `QUADLOD_NO_FINAL_SMOOTHING` turns step 3 off; `--stats` also prints
 //! the Table 1 metrics of the result, `-o` writes it.
 use quadlod::oplog::NullSink;
 use quadlod::simplify::{Options, Simplifier, Target};
@@ -38,6 +39,9 @@ fn main() {
     }
     if let Some(x) = env("QUADLOD_RELAXATION") {
         opts.relaxation = x;
+    }
+    if std::env::var("QUADLOD_NO_FINAL_SMOOTHING").is_ok() {
+        opts.final_smoothing = false;
     }
     if let Some(x) = env("QUADLOD_COLLAPSES_PER_SMOOTHING") {
         opts.collapses_per_smoothing = x as usize;

@@ -309,12 +309,16 @@ def split(m, sp, s):
     walk = []
     if form != 3:
         walk = [first]
+        wrapped = False
         while count is None or len(walk) < count:
             c = m.next_around(walk[-1])
             if c is None:
                 if count is None:
                     break
-                raise Bad("walk")
+                # a FaceCount walk wraps across k's border once (§8.3)
+                if form != 0 or wrapped or border_out is None:
+                    raise Bad("walk")
+                wrapped, c = True, border_out
             if c == first or len(walk) >= val:
                 raise Bad("walk")
             walk.append(c)

@@ -8,8 +8,8 @@ use super::ops::singlet::{check_remove_singlet, remove_singlet};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
 use super::queue::{
-    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, Ids, MaxQueue,
-    MinQueue, RotateElem,
+    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, CollapseSlot,
+    Ids, MaxQueue, MinQueue, RotateElem, RotateSlot, UNQUEUED,
 };
 use super::reference::{Curves, ReferenceSurface};
 use super::smooth::Constraint;
@@ -49,18 +49,14 @@ pub struct Simplifier {
     pub(crate) quads_in: usize,
     pub(crate) ids: Ids,
     pub(crate) cq: MinQueue,
-    pub(crate) cq_key: Vec<f32>,
-    pub(crate) cq_in: Vec<bool>,
+    /// Per collapse, at [`Ids::collapse_slot`]: its queue state.
+    pub(crate) cs: Vec<CollapseSlot>,
     pub(crate) rq: MaxQueue,
-    pub(crate) rq_key: Vec<f32>,
-    pub(crate) rq_in: Vec<bool>,
-    /// Rotations refused by their check; retried only after a topology change near them.
-    pub(crate) rq_refused: Vec<bool>,
+    /// Per rotation id: its queue state.
+    pub(crate) rs: Vec<RotateSlot>,
     pub(crate) mark: Vec<u8>,
     pub(crate) dirty: Vec<u32>,
-    /// Per collapse and rotation id: the [`Self::refresh_queues`] call that last evaluated it.
-    pub(crate) cq_seen: Vec<u32>,
-    pub(crate) rq_seen: Vec<u32>,
+    /// The current [`Self::refresh_queues`] call (the slots' `seen`).
     pub(crate) refresh_epoch: u32,
     pub(crate) sched: Vec<u32>,
     pub(crate) seen: Vec<u32>,
@@ -81,6 +77,113 @@ pub struct Simplifier {
     pub(crate) ref_lambda: Option<Vec<f64>>,
     /// Vertices moved in the current smoothing pass, with their start positions.
     pub(crate) moved_from: Vec<(u32, DVec3)>,
+    /// The working mesh is a renumbered copy of the input (for locality, see
+    /// `setup::spatially_ordered`): for each working vertex and face, its id in the input.
+    /// Records, [`Self::mesh`] and [`Self::vertex_ids`] speak the input's ids.
+    pub(crate) vorig: Vec<u32>,
+    pub(crate) forig: Vec<u32>,
+    /// Vertices that share (or shared) a face with a feature vertex (on a line, or a corner):
+    /// their moves are also checked for folds and against the surface (see
+    /// [`turns_from_surface`]). Never cleared.
+    pub(crate) near_feature: Vec<bool>,
+}
+
+/// True if a face around `movers` (all moved to `to`; `skip` is the face that goes) would
+/// turn away from the surface under its centre: its normal against that of the reference
+/// triangle nearest to its (new) centroid, which it was not before. The plain flip test compares a face with itself before
+/// the move, and misses a face that a collapse folds around a feature corner (its corners on
+/// three sides of the corner, its normal a mix of theirs that points away from the side
+/// under its centre: fandisk at 924 quads).
+pub(crate) fn turns_from_surface(
+    m: &WorkMesh,
+    cons: &[Constraint],
+    reference: &ReferenceSurface,
+    movers: &[u32],
+    to: DVec3,
+    skip: u32,
+) -> bool {
+    for &v in movers {
+        for h in m.outgoing(v) {
+            let f = face_of(h);
+            if f == skip {
+                continue;
+            }
+            let q = m.quad(f);
+            let p = q.map(|x| if movers.contains(&x) { to } else { m.pos[x as usize] });
+            let hint = q.iter().find_map(|&x| match cons[x as usize] {
+                Constraint::Free(t) => Some(t),
+                _ => None,
+            });
+            let c = (p[0] + p[1] + p[2] + p[3]) * 0.25;
+            let t = match hint {
+                Some(t) => reference.project(c, t).1,
+                None => reference.nearest(c).1,
+            };
+            let n = reference.normal(t);
+            // (a face that already faces away, e.g. where the surface is thin at the scale of
+            // the quads, is left to the operations that remove it)
+            if super::work::quad_normal(p).dot(n) < 0.0
+                && super::work::quad_normal(q.map(|x| m.pos[x as usize])).dot(n) >= 0.0
+            {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+/// True if the diagonal collapse `p` would leave a pinned interior vertex (a feature corner)
+/// with two faces: the quad's two other corners each lose it. Such a doublet cannot be
+/// removed (that would move the corner), and its two quads share three corners, so on a
+/// feature corner they fold over each other (fandisk at 682 quads: a quad across a crease,
+/// turned over against the surface). Doublets at corners that the input has (a pillow's,
+/// Fig. 4) are kept; this only stops new ones.
+fn leaves_pinned_doublet(m: &WorkMesh, cons: &[Constraint], p: &super::ops::diagonal_collapse::DiagonalPlan) -> bool {
+    m.quad(p.face).iter().any(|&v| {
+        v != p.keep
+            && v != p.gone
+            && cons[v as usize] == Constraint::Pinned
+            && !m.is_border_vertex(v)
+            && m.valence(v) == 3
+    })
+}
+
+/// Forwards records to `sink` with the input's vertex and face ids.
+struct ToInput<'a> {
+    sink: &'a mut dyn OpSink,
+    vorig: &'a [u32],
+    forig: &'a [u32],
+}
+
+impl OpSink for ToInput<'_> {
+    fn record(&mut self, r: &Record) {
+        let (v, f) = (|x: u32| self.vorig[x as usize], |x: u32| self.forig[x as usize]);
+        let r = match r {
+            Record::Move(m) => Record::Move(crate::oplog::Move { vertex: v(m.vertex), ..*m }),
+            Record::Collapse(c) => Record::Collapse(crate::oplog::Collapse {
+                face: f(c.face),
+                corners: c.corners.map(v),
+                keep: v(c.keep),
+                gone: v(c.gone),
+                dangling: c.dangling.map(v),
+                renamed: c.renamed.iter().map(|&x| f(x)).collect(),
+                ..c.clone()
+            }),
+            Record::Rewrite(w) => Record::Rewrite(crate::oplog::Rewrite {
+                kind: w.kind,
+                faces: w
+                    .faces
+                    .iter()
+                    .map(|c| crate::oplog::FaceChange {
+                        face: f(c.face),
+                        before: c.before.map(v),
+                        after: c.after.map(v),
+                    })
+                    .collect(),
+            }),
+        };
+        self.sink.record(&r);
+    }
 }
 
 impl Simplifier {
@@ -96,13 +199,25 @@ impl Simplifier {
     /// Never on a correct simplifier; the working mesh is checked by construction.
     #[must_use]
     pub fn mesh(&self) -> QuadMesh {
-        self.m.to_quad_mesh().expect("working mesh keeps its invariants").0
+        let by_input = |orig: &[u32]| {
+            let mut order: Vec<u32> = (0..orig.len() as u32).collect();
+            order.sort_unstable_by_key(|&x| orig[x as usize]);
+            order
+        };
+        self.m
+            .to_quad_mesh_in(&by_input(&self.vorig), &by_input(&self.forig))
+            .expect("working mesh keeps its invariants")
     }
 
     /// For each vertex of [`Self::mesh`], its id in the input mesh.
     #[must_use]
     pub fn vertex_ids(&self) -> Vec<u32> {
-        (0..self.m.vertex_slots() as u32).filter(|&v| self.m.vertex_alive(v)).collect()
+        let mut ids: Vec<u32> = (0..self.m.vertex_slots() as u32)
+            .filter(|&v| self.m.vertex_alive(v))
+            .map(|v| self.vorig[v as usize])
+            .collect();
+        ids.sort_unstable();
+        ids
     }
 
     /// Re-checks every mesh invariant after every operation (O(n) each; for tests).
@@ -135,7 +250,15 @@ impl Simplifier {
     /// Runs steps 1-3 until `target` is met or no legal collapse remains; every change goes
     /// to `sink`. A second call continues from where the first stopped (without repeating
     /// step 1). `progress` is called now and then.
-    pub fn run(
+    pub fn run(&mut self, target: Target, sink: &mut dyn OpSink, progress: Option<&mut dyn FnMut(Progress)>) -> Report {
+        let (vorig, forig) = (std::mem::take(&mut self.vorig), std::mem::take(&mut self.forig));
+        let report = self.run_working(target, &mut ToInput { sink, vorig: &vorig, forig: &forig }, progress);
+        (self.vorig, self.forig) = (vorig, forig);
+        report
+    }
+
+    /// [`Self::run`] in the working mesh's ids.
+    fn run_working(
         &mut self,
         target: Target,
         sink: &mut dyn OpSink,
@@ -351,33 +474,37 @@ impl Simplifier {
         }
     }
 
-    /// Queues a collapse candidate. An element has at most one current entry (its key is
-    /// `cq_key`); it is pushed again when its priority improves by more than [`SLACK`], or,
-    /// if it has no current entry (it was tried and refused), when `force` says its
-    /// neighbourhood changed. Entries whose key is not the current one are stale and skipped.
     /// Mean length of the two border edges at border vertex `x` (relative to `lambda`).
     fn border_reach(&self, x: u32) -> f64 {
         let (p, n) = self.m.border_neighbors(x);
         let at = |v: u32| self.m.pos[v as usize];
-        0.5 * (at(p).distance(at(x)) + at(x).distance(at(n))) / self.lam[x as usize]
+        0.5 * (at(p).distance(at(x)) + at(x).distance(at(n))) / self.lambda_mid(x, x)
     }
 
     /// `lambda` at the middle of the element from `a` to `b` (Sec. 4.1: selection divides
-    /// lengths by it), approximated by the mean of its ends.
+    /// lengths by it), approximated by the mean of its ends. Without a density map it is 1
+    /// everywhere, and not read (two cache misses per candidate otherwise).
     #[inline]
     fn lambda_mid(&self, a: u32, b: u32) -> f64 {
+        if self.ref_lambda.is_none() {
+            return 1.0;
+        }
         0.5 * (self.lam[a as usize] + self.lam[b as usize])
     }
 
+    /// Queues a collapse candidate. An element has at most one current entry (its key is
+    /// its slot's `key`); it is pushed again when its priority improves by more than [`SLACK`], or,
+    /// if it has no current entry (it was tried and refused), when `force` says its
+    /// neighbourhood changed. Entries whose key is not the current one are stale and skipped.
     fn push_collapse(&mut self, e: CollapseElem, force: bool) {
         let Some(k) = self.collapse_key(e) else { return };
         let k = quantize(k);
-        let id = self.ids.collapse(e) as usize;
-        let push = if self.cq_in[id] { k < self.cq_key[id] * (1.0 - SLACK) } else { force };
+        let id = self.ids.collapse(e);
+        let slot = &mut self.cs[self.ids.collapse_slot_of(e)];
+        let push = if slot.queued() { k < slot.key * (1.0 - SLACK) } else { force };
         if push {
-            self.cq.push(k, id as u32);
-            self.cq_key[id] = k;
-            self.cq_in[id] = true;
+            self.cq.push(k, id);
+            slot.key = k;
         }
     }
 
@@ -403,15 +530,15 @@ impl Simplifier {
         if p <= 0.0 {
             return;
         }
-        let id = self.ids.rotate(e) as usize;
+        let id = self.ids.rotate(e);
+        let slot = &mut self.rs[id as usize];
         if force {
-            self.rq_refused[id] = false;
+            slot.refused = false;
         }
-        let push = if self.rq_in[id] { p > self.rq_key[id] * (1.0 + SLACK) } else { !self.rq_refused[id] };
+        let push = if slot.queued() { p > slot.key * (1.0 + SLACK) } else { !slot.refused };
         if push {
-            self.rq.push(p, id as u32);
-            self.rq_key[id] = p;
-            self.rq_in[id] = true;
+            self.rq.push(p, id);
+            slot.key = p;
         }
     }
 
@@ -428,8 +555,8 @@ impl Simplifier {
         self.refresh_epoch = self.refresh_epoch.wrapping_add(1);
         if self.refresh_epoch == 0 {
             // (after 2^32 calls: stamps of the first epoch could read as current)
-            self.cq_seen.fill(0);
-            self.rq_seen.fill(0);
+            self.cs.iter_mut().for_each(|s| s.seen = 0);
+            self.rs.iter_mut().for_each(|s| s.seen = 0);
             self.refresh_epoch = 1;
         }
         let class = |kind: u8| {
@@ -493,18 +620,18 @@ impl Simplifier {
 
     #[inline]
     fn refresh_collapse(&mut self, e: CollapseElem, force: bool, epoch: u32) {
-        let id = self.ids.collapse(e) as usize;
-        if self.cq_seen[id] != epoch {
-            self.cq_seen[id] = epoch;
+        let slot = &mut self.cs[self.ids.collapse_slot_of(e)];
+        if slot.seen != epoch {
+            slot.seen = epoch;
             self.push_collapse(e, force);
         }
     }
 
     #[inline]
     fn refresh_rotate(&mut self, e: RotateElem, force: bool, epoch: u32) {
-        let id = self.ids.rotate(e) as usize;
-        if self.rq_seen[id] != epoch {
-            self.rq_seen[id] = epoch;
+        let slot = &mut self.rs[self.ids.rotate(e) as usize];
+        if slot.seen != epoch {
+            slot.seen = epoch;
             self.push_rotate(e, force);
         }
     }
@@ -516,10 +643,11 @@ impl Simplifier {
         while done < self.opts.max_rotations_per_collapse {
             let Some((k, id)) = self.rq.pop() else { return };
             self.report.queue_pops += 1;
-            if !self.rq_in[id as usize] || k != self.rq_key[id as usize] {
-                continue; // stale
+            let slot = &mut self.rs[id as usize];
+            if k != slot.key {
+                continue; // stale (or no longer queued)
             }
-            self.rq_in[id as usize] = false;
+            slot.key = UNQUEUED;
             let e = self.ids.rotate_elem(id);
             let cur = quantize(self.rotate_profit(e));
             if cur <= 0.0 {
@@ -527,8 +655,7 @@ impl Simplifier {
             }
             if cur < k * (1.0 - SLACK) {
                 self.rq.push(cur, id);
-                self.rq_key[id as usize] = cur;
-                self.rq_in[id as usize] = true;
+                self.rs[id as usize].key = cur;
                 continue;
             }
             let tears = match e {
@@ -536,10 +663,16 @@ impl Simplifier {
                 RotateElem::Vertex(v) => self.has_feature_edge(v, INVALID),
             };
             if tears {
-                self.rq_refused[id as usize] = true;
+                self.rs[id as usize].refused = true;
                 continue;
             }
             let rec = match e {
+                RotateElem::Edge(h, _)
+                    if [self.m.origin(h), self.m.dest(h)].iter().any(|&v| self.pinned_at_three(v)) =>
+                {
+                    // (the rotation takes a face from each end of the edge)
+                    Err(Reject::Constraint)
+                }
                 RotateElem::Edge(h, s) => check_rotate_edge(&self.m, h, s).map(|p| {
                     self.report.edge_rotations += 1;
                     rotate_edge(&mut self.m, &p)
@@ -550,7 +683,7 @@ impl Simplifier {
                 }),
             };
             let Ok(rec) = rec else {
-                self.rq_refused[id as usize] = true;
+                self.rs[id as usize].refused = true;
                 continue;
             };
             for fc in &rec.faces {
@@ -570,22 +703,30 @@ impl Simplifier {
     /// none is left.
     fn collapse_shortest(&mut self, sink: &mut dyn OpSink) -> bool {
         if self.cq.len() > 16 * self.m.quad_count() + 4096 {
-            let (key, inq) = (&self.cq_key, &self.cq_in);
-            self.cq.retain(|k, id| inq[id as usize] && key[id as usize] == k);
+            // Drops the stale entries and those of dead faces (faces never come back to life,
+            // so these would only be popped and skipped).
+            let (cs, ids, m) = (&mut self.cs, self.ids, &self.m);
+            self.cq.retain(|k, id| {
+                let slot = &mut cs[ids.collapse_slot(id)];
+                if !m.face_alive(ids.collapse_face(id)) {
+                    slot.key = UNQUEUED;
+                }
+                slot.key == k
+            });
         }
         while let Some((k, id)) = self.cq.pop() {
             self.report.queue_pops += 1;
-            if !self.cq_in[id as usize] || k != self.cq_key[id as usize] {
-                continue; // stale
+            let slot = &mut self.cs[self.ids.collapse_slot(id)];
+            if k != slot.key {
+                continue; // stale (or no longer queued)
             }
-            self.cq_in[id as usize] = false;
+            slot.key = UNQUEUED;
             let e = self.ids.collapse_elem(id);
             let Some(cur) = self.collapse_key(e) else { continue };
             let cur = quantize(cur);
             if cur > k * (1.0 + SLACK) {
                 self.cq.push(cur, id);
-                self.cq_key[id as usize] = cur;
-                self.cq_in[id as usize] = true;
+                self.cs[self.ids.collapse_slot(id)].key = cur;
                 continue;
             }
             let done = match e {
@@ -628,6 +769,25 @@ impl Simplifier {
         })
     }
 
+    /// Marks the corners of the faces around `v` as near a feature if `v` is on a line or
+    /// pinned.
+    pub(crate) fn mark_near_feature(&mut self, v: u32) {
+        if matches!(self.cons[v as usize], Constraint::Free(_)) || !self.m.vertex_alive(v) {
+            return;
+        }
+        for h in self.m.outgoing(v) {
+            for i in 1..4 {
+                self.near_feature[self.m.origin(step(h, i)) as usize] = true;
+            }
+        }
+    }
+
+    /// True if `v` is a pinned interior vertex with three faces: taking one away would leave
+    /// a doublet that cannot be removed (see [`leaves_pinned_doublet`]).
+    fn pinned_at_three(&self, v: u32) -> bool {
+        self.cons[v as usize] == Constraint::Pinned && !self.m.is_border_vertex(v) && self.m.valence(v) == 3
+    }
+
     fn try_diagonal(&mut self, f: u32, k: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
         let q = self.m.quad(f);
         let (a, c) = (q[k as usize], q[k as usize + 2]);
@@ -637,6 +797,11 @@ impl Simplifier {
         let plan = check_collapse_diagonal(&self.m, h)?;
         let (con, start) = self.merged_constraint(plan.keep, plan.gone, plan.dangling)?;
         if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) {
+            return Err(Reject::WouldFlip);
+        }
+        if leaves_pinned_doublet(&self.m, &self.cons, &plan)
+            || turns_from_surface(&self.m, &self.cons, &self.reference, &[plan.keep, plan.gone], start, plan.face)
+        {
             return Err(Reject::WouldFlip);
         }
         let rec = collapse_diagonal(&mut self.m, &plan, start);
@@ -753,8 +918,12 @@ impl Simplifier {
                     continue;
                 }
             };
+            let (cons, reference) = (&self.cons, &self.reference);
             let no_flip = |m: &WorkMesh, p: &super::ops::diagonal_collapse::DiagonalPlan| {
-                if m.would_flip(&[p.keep, p.gone], start, p.face) {
+                if m.would_flip(&[p.keep, p.gone], start, p.face)
+                    || leaves_pinned_doublet(m, cons, p)
+                    || turns_from_surface(m, cons, reference, &[p.keep, p.gone], start, p.face)
+                {
                     Err(Reject::WouldFlip)
                 } else {
                     Ok(())
@@ -788,7 +957,12 @@ impl Simplifier {
             let q = self.constrain(w, p);
             let old = self.m.pos[w as usize];
             let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
-            if squeezed || self.m.would_flip(&[w], q, INVALID) {
+            if squeezed
+                || self.m.would_flip(&[w], q, INVALID)
+                || (self.near_feature[w as usize]
+                    && (self.m.would_fold(w, q)
+                        || turns_from_surface(&self.m, &self.cons, &self.reference, &[w], q, INVALID)))
+            {
                 self.cons[w as usize] = saved;
                 break;
             }

@@ -14,8 +14,6 @@ use super::ops::edge_rotate::hexagon;
 use super::work::{step, WorkMesh};
 use crate::mesh::INVALID;
 use crate::oplog::Spin;
-use std::cmp::Reverse;
-use std::collections::BinaryHeap;
 
 /// A candidate collapse.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -65,6 +63,38 @@ impl Ids {
             CollapseElem::Edge(id - 2 * self.faces)
         }
     }
+    /// Where the state of collapse `id` is kept: the six candidates of a face (its two
+    /// diagonals, then the edges of its four half-edges) side by side, so that refreshing
+    /// the candidates around a vertex touches a few cache lines, not one per candidate. (The
+    /// ids themselves order ties in the heap, so they keep their numbering.)
+    #[inline]
+    pub fn collapse_slot(&self, id: u32) -> usize {
+        let id = id as usize;
+        let d = 2 * self.faces as usize;
+        if id < d {
+            6 * (id >> 1) + (id & 1)
+        } else {
+            let h = id - d;
+            6 * (h >> 2) + 2 + (h & 3)
+        }
+    }
+    /// [`Self::collapse_slot`] of element `e`.
+    #[inline]
+    pub fn collapse_slot_of(&self, e: CollapseElem) -> usize {
+        match e {
+            CollapseElem::Diagonal(f, k) => 6 * f as usize + k as usize,
+            CollapseElem::Edge(h) => 6 * (h >> 2) as usize + 2 + (h & 3) as usize,
+        }
+    }
+    /// The face of collapse `id`.
+    #[inline]
+    pub fn collapse_face(&self, id: u32) -> u32 {
+        if id < 2 * self.faces {
+            id / 2
+        } else {
+            (id - 2 * self.faces) / 4
+        }
+    }
     pub fn rotate(&self, e: RotateElem) -> u32 {
         match e {
             RotateElem::Edge(h, s) => 2 * h + u32::from(s == Spin::Cw),
@@ -80,18 +110,132 @@ impl Ids {
     }
 }
 
+/// The queue state of one collapse candidate: the priority of its current heap entry
+/// ([`UNQUEUED`] if it has none) and the [`Simplifier::refresh_queues`] call that last
+/// evaluated it. One 8-byte record, so that the candidate's state is one cache miss, not three.
+///
+/// [`Simplifier::refresh_queues`]: super::driver::Simplifier
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct CollapseSlot {
+    pub key: f32,
+    pub seen: u32,
+}
+
+/// The queue state of one rotation candidate ([`CollapseSlot`]'s, and whether its check
+/// refused it: then it is retried only after a topology change near it).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RotateSlot {
+    pub key: f32,
+    pub seen: u32,
+    pub refused: bool,
+}
+
+/// The key of a candidate with no current heap entry (priorities are non-negative).
+pub(crate) const UNQUEUED: f32 = -1.0;
+
+impl CollapseSlot {
+    pub const NEW: CollapseSlot = CollapseSlot { key: UNQUEUED, seen: 0 };
+    /// Whether the candidate has a current heap entry.
+    #[inline]
+    pub fn queued(&self) -> bool {
+        self.key >= 0.0
+    }
+}
+
+impl RotateSlot {
+    pub const NEW: RotateSlot = RotateSlot { key: UNQUEUED, seen: 0, refused: false };
+    /// Whether the candidate has a current heap entry.
+    #[inline]
+    pub fn queued(&self) -> bool {
+        self.key >= 0.0
+    }
+}
+
+/// A 4-ary min-heap of `u64`s. Against `std`'s binary heap it halves the depth, and the four
+/// children of a node share a cache line: a pop on a heap of the bunny's size (10^5 to 10^6
+/// entries, beyond the L2 cache) misses the cache about half as often, and the pops were
+/// 12 % of a simplification's time. The keys the queues push are unique up to identical
+/// entries, so the order of pops does not depend on the heap's shape.
+#[derive(Debug, Default, Clone)]
+struct Heap4 {
+    v: Vec<u64>,
+}
+
+impl Heap4 {
+    fn push(&mut self, x: u64) {
+        let v = &mut self.v;
+        let mut i = v.len();
+        v.push(x);
+        while i > 0 {
+            let p = (i - 1) / 4;
+            if v[p] <= x {
+                break;
+            }
+            v[i] = v[p];
+            i = p;
+        }
+        v[i] = x;
+    }
+
+    fn pop(&mut self) -> Option<u64> {
+        let last = self.v.pop()?;
+        let v = &mut self.v;
+        let n = v.len();
+        if n == 0 {
+            return Some(last);
+        }
+        let top = v[0];
+        // move the hole down to a leaf along the smallest children, then sift `last` up from
+        // there (it came from the bottom, so it rarely climbs far)
+        let mut i = 0;
+        loop {
+            let c = 4 * i + 1;
+            let b = if let Some(ch) = v.get(c..c + 4) {
+                // all four children: the smaller of each pair, then of the two
+                let (i0, x0) = if ch[1] < ch[0] { (1, ch[1]) } else { (0, ch[0]) };
+                let (i1, x1) = if ch[3] < ch[2] { (3, ch[3]) } else { (2, ch[2]) };
+                c + if x1 < x0 { i1 } else { i0 }
+            } else if c < n {
+                (c..n).min_by_key(|&j| v[j]).unwrap_or(c)
+            } else {
+                break;
+            };
+            v[i] = v[b];
+            i = b;
+        }
+        while i > 0 {
+            let p = (i - 1) / 4;
+            if v[p] <= last {
+                break;
+            }
+            v[i] = v[p];
+            i = p;
+        }
+        v[i] = last;
+        Some(top)
+    }
+
+    fn retain(&mut self, keep: impl FnMut(&u64) -> bool) {
+        self.v.retain(keep);
+        let mut v = std::mem::take(&mut self.v);
+        v.sort_unstable(); // a sorted array is a heap
+        self.v = v;
+    }
+}
+
 /// Min-heap of `(priority, element)`, ties to the lower element id. Priorities are stored as
 /// `f32` (plenty to order lengths) packed with the id into one `u64`, which halves the heap's
 /// memory traffic against `(f64, u32)` entries.
 #[derive(Debug, Default, Clone)]
 pub(crate) struct MinQueue {
-    heap: BinaryHeap<Reverse<u64>>,
+    heap: Heap4,
 }
 
-/// Max-heap of `(priority, element)`, ties to the lower element id (same packing).
+/// Max-heap of `(priority, element)`, ties to the lower element id (same packing, with the
+/// priority's bits complemented: for non-negative `f32`s the bits order as the values).
 #[derive(Debug, Default, Clone)]
 pub(crate) struct MaxQueue {
-    heap: BinaryHeap<(u32, Reverse<u32>)>,
+    heap: Heap4,
 }
 
 /// A priority as queued: non-negative, rounded to `f32`.
@@ -101,30 +245,49 @@ pub(crate) fn quantize(p: f64) -> f32 {
     p.max(0.0) as f32
 }
 
+#[inline]
+fn pack(bits: u32, e: u32) -> u64 {
+    (u64::from(bits) << 32) | u64::from(e)
+}
+
+#[inline]
+fn unpack(x: u64) -> (u32, u32) {
+    ((x >> 32) as u32, x as u32)
+}
+
 impl MinQueue {
     /// Pushes `e` with priority `p` (already [`quantize`]d).
     pub fn push(&mut self, p: f32, e: u32) {
-        self.heap.push(Reverse((u64::from(p.to_bits()) << 32) | u64::from(e)));
+        self.heap.push(pack(p.to_bits(), e));
     }
     pub fn pop(&mut self) -> Option<(f32, u32)> {
-        self.heap.pop().map(|Reverse(x)| (f32::from_bits((x >> 32) as u32), x as u32))
+        self.heap.pop().map(|x| {
+            let (k, e) = unpack(x);
+            (f32::from_bits(k), e)
+        })
     }
     pub fn len(&self) -> usize {
-        self.heap.len()
+        self.heap.v.len()
     }
-    /// Drops entries `keep` rejects (stale ones), in O(n).
+    /// Drops entries `keep` rejects (stale ones), in O(n log n).
     pub fn retain(&mut self, mut keep: impl FnMut(f32, u32) -> bool) {
-        self.heap.retain(|Reverse(x)| keep(f32::from_bits((*x >> 32) as u32), *x as u32));
+        self.heap.retain(|&x| {
+            let (k, e) = unpack(x);
+            keep(f32::from_bits(k), e)
+        });
     }
 }
 
 impl MaxQueue {
     /// Pushes `e` with priority `p` (already [`quantize`]d).
     pub fn push(&mut self, p: f32, e: u32) {
-        self.heap.push((p.to_bits(), Reverse(e)));
+        self.heap.push(pack(!p.to_bits(), e));
     }
     pub fn pop(&mut self) -> Option<(f32, u32)> {
-        self.heap.pop().map(|(k, Reverse(e))| (f32::from_bits(k), e))
+        self.heap.pop().map(|x| {
+            let (k, e) = unpack(x);
+            (f32::from_bits(!k), e)
+        })
     }
 }
 
@@ -204,6 +367,34 @@ mod tests {
         assert_eq!(order, vec![3, 5, 9]);
     }
 
+    proptest::proptest! {
+        /// Interleaved pushes, pops and retains give the pops of a sorted model.
+        #[test]
+        fn heap4_pops_in_order(ops in proptest::collection::vec((0u8..4, 0u64..40), 0..400)) {
+            let (mut h, mut model) = (Heap4::default(), Vec::<u64>::new());
+            for (op, x) in ops {
+                match op {
+                    0 | 1 => {
+                        h.push(x);
+                        model.push(x);
+                    }
+                    2 => {
+                        model.sort_unstable();
+                        let want = (!model.is_empty()).then(|| model.remove(0));
+                        proptest::prop_assert_eq!(h.pop(), want);
+                    }
+                    _ => {
+                        h.retain(|&y| y % 3 != x % 3);
+                        model.retain(|&y| y % 3 != x % 3);
+                    }
+                }
+            }
+            model.sort_unstable();
+            let rest: Vec<u64> = std::iter::from_fn(|| h.pop()).collect();
+            proptest::prop_assert_eq!(rest, model);
+        }
+    }
+
     #[test]
     fn ids_round_trip() {
         let ids = Ids::new(10);
@@ -213,5 +404,13 @@ mod tests {
         for e in [RotateElem::Edge(7, Spin::Cw), RotateElem::Edge(0, Spin::Ccw), RotateElem::Vertex(4)] {
             assert_eq!(ids.rotate_elem(ids.rotate(e)), e);
         }
+        // the collapse slots are a permutation of the ids, grouped by face
+        let mut slots: Vec<usize> = (0..ids.collapse_count() as u32).map(|id| ids.collapse_slot(id)).collect();
+        for id in 0..ids.collapse_count() as u32 {
+            assert_eq!(ids.collapse_slot(id) / 6, ids.collapse_face(id) as usize);
+            assert_eq!(ids.collapse_slot(id), ids.collapse_slot_of(ids.collapse_elem(id)));
+        }
+        slots.sort_unstable();
+        assert_eq!(slots, (0..ids.collapse_count()).collect::<Vec<_>>());
     }
 }

@@ -252,18 +252,22 @@ impl Curves {
 }
 
 /// A triangle prepared for the test "does the orthogonal projection of `p` onto the
-/// triangle's plane fall strictly inside it?" (then it is the nearest point of the triangle).
+/// triangle's plane fall strictly inside it?" (then it is the nearest point of the triangle),
+/// and its unit normal. Two cache lines: a smoothing update reads the normal of its vertex's
+/// triangle and then projects onto the triangle, so both come in together.
 #[derive(Debug, Clone, Copy)]
+#[repr(align(64))]
 struct Frame {
     a: DVec3,
     e0: DVec3,
     e1: DVec3,
     /// Inverse Gram matrix of `(e0, e1)`: `[g11, -g01, g00] / det`.
     inv: [f64; 3],
+    normal: DVec3,
 }
 
 impl Frame {
-    fn new([a, b, c]: [DVec3; 3]) -> Frame {
+    fn new([a, b, c]: [DVec3; 3], normal: DVec3) -> Frame {
         let (e0, e1) = (b - a, c - a);
         let (g00, g01, g11) = (e0.dot(e0), e0.dot(e1), e1.dot(e1));
         let det = g00 * g11 - g01 * g01;
@@ -274,7 +278,7 @@ impl Frame {
         } else {
             [0.0; 3]
         };
-        Frame { a, e0, e1, inv }
+        Frame { a, e0, e1, inv, normal }
     }
 
     #[inline]
@@ -350,10 +354,8 @@ const CORNER_REACH: usize = 2;
 pub(crate) struct ReferenceSurface {
     pub mesh: TriMesh,
     bvh: TriangleBvh,
-    /// Per triangle, what the fast inside test of [`Self::project`] needs.
+    /// Per triangle, what the fast inside test of [`Self::project`] needs, and its normal.
     frames: Vec<Frame>,
-    /// Unit normal of each triangle (zero for a degenerate one).
-    pub normal: Vec<DVec3>,
     /// Total area.
     pub area: f64,
 }
@@ -371,9 +373,18 @@ impl ReferenceSurface {
             })
             .collect();
         let area = cross.iter().map(|c| 0.5 * c.length()).sum();
-        let normal = cross.iter().map(|c| c.normalize_or_zero()).collect();
-        let frames = tris.iter().map(|t| Frame::new(t.map(|v| mesh.position(v)))).collect();
-        Ok(ReferenceSurface { mesh, bvh, frames, normal, area })
+        let frames = tris
+            .iter()
+            .zip(&cross)
+            .map(|(t, c)| Frame::new(t.map(|v| mesh.position(v)), c.normalize_or_zero()))
+            .collect();
+        Ok(ReferenceSurface { mesh, bvh, frames, area })
+    }
+
+    /// Unit normal of triangle `t` (zero for a degenerate one).
+    #[inline]
+    pub fn normal(&self, t: u32) -> DVec3 {
+        self.frames[t as usize].normal
     }
 
     /// Nearest point of the whole surface (exact) and its triangle.

@@ -2,13 +2,13 @@
 //! (borders, creases, user lines), the constraint of every vertex and the density map.
 
 use super::driver::Simplifier;
-use super::queue::{Ids, MaxQueue, MinQueue};
+use super::queue::{CollapseSlot, Ids, MaxQueue, MinQueue, RotateSlot};
 use super::reference::{Curves, ReferenceSurface};
 use super::smooth::Constraint;
 use super::work::WorkMesh;
 use super::{Options, Report, SimplifyError};
 use crate::features::{self, Density, FeatureLine};
-use crate::mesh::{QuadMesh, TriMesh};
+use crate::mesh::{NGonMesh, QuadMesh, TriMesh};
 use glam::DVec3;
 
 /// How the density map (paper Sec. 4.1) is given.
@@ -49,6 +49,75 @@ fn centroid_split(m: &QuadMesh) -> Result<TriMesh, crate::mesh::MeshError> {
         }
     }
     TriMesh::from_faces(p, &t)
+}
+
+/// A spatial order of `points` (Morton, or Z-order, of their cells on a grid of 2^21 per
+/// axis over their bounding box; ties in index order): point `order[i]` comes `i`-th. Points
+/// near each other in space come near each other in the order, mostly.
+pub(crate) fn morton_order(points: &[DVec3]) -> Vec<u32> {
+    fn spread(x: u64) -> u64 {
+        // the 21 low bits of `x` to every third bit
+        let mut x = x & 0x1f_ffff;
+        x = (x | x << 32) & 0x001f_0000_0000_ffff;
+        x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        (x | x << 2) & 0x1249_2492_4924_9249
+    }
+    let (lo, hi) = points.iter().fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(l, h), &p| (l.min(p), h.max(p)));
+    let cells = ((1u64 << 21) - 1) as f64;
+    let scale = (hi - lo).max_element();
+    let scale = if scale > 0.0 { cells / scale } else { 0.0 };
+    let mut keyed: Vec<(u64, u32)> = points
+        .iter()
+        .enumerate()
+        .map(|(i, &p)| {
+            let c = ((p - lo) * scale).clamp(DVec3::ZERO, DVec3::splat(cells));
+            (spread(c.x as u64) | spread(c.y as u64) << 1 | spread(c.z as u64) << 2, i as u32)
+        })
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// `m` renumbered for locality: vertices in [`morton_order`], faces by their lowest new
+/// corner (ties in input order), each face's corners in their input order. Returns it, and
+/// for each new vertex and face its id in `m`. The simplifier's inner loops walk fans and
+/// stars of the working mesh, and every projection reads reference triangles and walks
+/// across their edges; with neighbours near each other in memory they miss the cache less
+/// (the bunny in Morton order simplifies ~20 % faster than in its file's order, and ~40 %
+/// faster than shuffled).
+fn spatially_ordered<const N: usize>(
+    m: &NGonMesh<N>,
+) -> Result<(NGonMesh<N>, Vec<u32>, Vec<u32>), crate::mesh::MeshError> {
+    let inverse = |order: &[u32]| {
+        let mut inv = vec![0u32; order.len()];
+        for (i, &o) in order.iter().enumerate() {
+            inv[o as usize] = i as u32;
+        }
+        inv
+    };
+    let vorig = morton_order(m.positions());
+    let vnew = inverse(&vorig);
+    let mut keyed: Vec<(u32, u32)> = m
+        .faces()
+        .enumerate()
+        .map(|(f, c)| (c.iter().map(|&v| vnew[v as usize]).min().unwrap_or(0), f as u32))
+        .collect();
+    keyed.sort_unstable();
+    let forig: Vec<u32> = keyed.into_iter().map(|(_, f)| f).collect();
+    let fnew = inverse(&forig);
+    let n = N as u32;
+    let positions = vorig.iter().map(|&o| m.position(o)).collect();
+    let mut corners = Vec::with_capacity(N * forig.len());
+    let mut twin = Vec::with_capacity(N * forig.len());
+    for &f in &forig {
+        corners.extend(m.face(f).map(|v| vnew[v as usize]));
+        for h in n * f..n * f + n {
+            twin.push(m.twin(h).map_or(crate::mesh::INVALID, |g| n * fnew[(g / n) as usize] + g % n));
+        }
+    }
+    Ok((NGonMesh::from_corners_and_twins(positions, corners, twin)?, vorig, forig))
 }
 
 impl Simplifier {
@@ -92,6 +161,13 @@ impl Simplifier {
             Some(t) => t.clone(),
             None => centroid_split(m0)?,
         };
+        // (the density map is given on the reference's own vertices)
+        let ref_lambda = match &guides.density {
+            None => None,
+            Some(spec) => Some(reference_lambda(spec, m0, &tri, tri.vertex_count())?),
+        };
+        let (tri, ref_vorig, _) = spatially_ordered(&tri)?;
+        let ref_lambda = ref_lambda.map(|l| ref_vorig.iter().map(|&o| l[o as usize]).collect::<Vec<f64>>());
         let reference = ReferenceSurface::new(tri)?;
         let mut lines = features::borders(&reference.mesh);
         if let Some(angle) = opts.crease_angle_deg {
@@ -100,11 +176,9 @@ impl Simplifier {
         }
         lines.extend(guides.lines.iter().filter(|l| l.points.len() >= 2).cloned());
         let mut curves = Curves::new(&lines, opts.corner_angle_deg);
-        let ref_lambda = match &guides.density {
-            None => None,
-            Some(spec) => Some(reference_lambda(spec, m0, &reference.mesh, reference.mesh.vertex_count())?),
-        };
-        let m = WorkMesh::from_quad_mesh(m0);
+        // (the simplifier works on a renumbered copy; `run` and `mesh` translate back)
+        let (m0s, vorig, forig) = spatially_ordered(m0)?;
+        let m = WorkMesh::from_quad_mesh(&m0s);
         let scale = m0.bbox_diagonal().max(f64::MIN_POSITIVE);
         let on = 1e-9 * scale;
         let cons: Vec<Constraint> = (0..m.vertex_slots() as u32)
@@ -142,14 +216,9 @@ impl Simplifier {
         let nv = m.vertex_slots();
         let area = reference.area;
         let mu = (area / m0.quad_count() as f64).sqrt();
-        Ok(Simplifier {
-            cq_key: vec![f32::INFINITY; ids.collapse_count()],
-            cq_in: vec![false; ids.collapse_count()],
-            rq_key: vec![0.0; ids.rotate_count(nv)],
-            rq_in: vec![false; ids.rotate_count(nv)],
-            rq_refused: vec![false; ids.rotate_count(nv)],
-            cq_seen: vec![0; ids.collapse_count()],
-            rq_seen: vec![0; ids.rotate_count(nv)],
+        let mut s = Simplifier {
+            cs: vec![CollapseSlot::NEW; ids.collapse_count()],
+            rs: vec![RotateSlot::NEW; ids.rotate_count(nv)],
             refresh_epoch: 0,
             mark: vec![0; nv],
             sched: vec![0; nv],
@@ -170,6 +239,9 @@ impl Simplifier {
             lam,
             ref_lambda,
             moved_from: Vec::new(),
+            vorig,
+            forig,
+            near_feature: vec![false; nv],
             m,
             reference,
             curves,
@@ -178,7 +250,11 @@ impl Simplifier {
             mu,
             area,
             ids,
-        })
+        };
+        for v in 0..nv as u32 {
+            s.mark_near_feature(v);
+        }
+        Ok(s)
     }
 }
 

@@ -229,7 +229,7 @@ impl Simplifier {
         // slides the vertices off).
         let (p, over) = match self.cons[v as usize] {
             Constraint::Free(t) => {
-                let n = self.reference.normal[t as usize];
+                let n = self.reference.normal(t);
                 let dn = d.dot(n);
                 let dt = d - n * dn;
                 let dd = d.length_squared();
@@ -318,6 +318,23 @@ impl Simplifier {
         if old.distance_squared(q) >= safe && (self.m.would_flip_one(v, q) || (over && self.m.would_fold(v, q))) {
             return true;
         }
+        // Next to a feature, a thin quad along the line can fold over it within the safe
+        // radius (which bounds the change of the quad's normal, not of its corners'), and a
+        // face can turn away from the surface without turning over against itself (it wraps
+        // around a corner): fandisk at 2,157 and 647 quads.
+        if self.near_feature[v as usize]
+            && (self.m.would_fold(v, q)
+                || super::driver::turns_from_surface(
+                    &self.m,
+                    &self.cons,
+                    &self.reference,
+                    &[v],
+                    q,
+                    crate::mesh::INVALID,
+                ))
+        {
+            return true;
+        }
         if on_curve {
             let min = if over { OVER_MIN_GAP_REL_MU } else { MIN_EDGE_REL_MU } * self.mu;
             return self.squeezes_within(v, old, q, min) || self.m.would_fold(v, q);
@@ -332,6 +349,10 @@ impl Simplifier {
     /// next pass. Reports one move per vertex that moved, and marks them dirty.
     pub(crate) fn smooth_local(&mut self, seeds: &[u32], sink: &mut dyn OpSink) {
         let thr = self.opts.spread_threshold_rel_mu * self.mu;
+        // (a topology change next to a feature vertex touches it)
+        for &v in seeds {
+            self.mark_near_feature(v);
+        }
         self.stamp = self.stamp.wrapping_add(1);
         let mut active: Vec<u32> = Vec::with_capacity(seeds.len() * 2);
         for &v in seeds {

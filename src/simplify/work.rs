@@ -3,8 +3,9 @@
 //! Face `f` owns half-edges `4f..4f+4` as in [`QuadMesh`]; half-edge `h` leaves `hv[h]`.
 //! Unlike `QuadMesh`, elements are never moved: a removed face keeps its slot with origins set
 //! to [`INVALID`], a removed vertex has `vhe == INVALID`. Stable slots mean that vertex and
-//! face ids stay the ids of the input mesh `M0` for the whole run, so heap entries and log
-//! records never need renaming (the alternative, swap-remove, renames the last element on
+//! face ids stay the ids of the mesh it was made from for the whole run (the simplifier's
+//! spatially renumbered copy of `M0`; the driver translates records back), so heap entries
+//! and log records never need renaming (the alternative, swap-remove, renames the last element on
 //! every removal and would force every record and heap entry that mentions it to be fixed up).
 //! [`WorkMesh::to_quad_mesh`] compacts the live elements at the end.
 
@@ -321,22 +322,30 @@ impl WorkMesh {
     /// # Errors
     /// Only if the working mesh is broken (a bug), as the `QuadMesh` constructor checks.
     pub fn to_quad_mesh(&self) -> Result<(QuadMesh, Vec<u32>), MeshError> {
+        let (vs, fs): (Vec<u32>, Vec<u32>) =
+            ((0..self.vertex_slots() as u32).collect(), (0..self.face_slots() as u32).collect());
+        let slots = vs.iter().copied().filter(|&v| self.vertex_alive(v)).collect();
+        Ok((self.to_quad_mesh_in(&vs, &fs)?, slots))
+    }
+
+    /// [`Self::to_quad_mesh`] with the live vertices and faces in the order they have in
+    /// `vertices` and `faces` (orders of all the slots).
+    pub fn to_quad_mesh_in(&self, vertices: &[u32], faces: &[u32]) -> Result<QuadMesh, MeshError> {
         let mut map = vec![INVALID; self.vhe.len()];
-        let mut slots = Vec::with_capacity(self.live_verts);
-        for (v, &h) in self.vhe.iter().enumerate() {
-            if h != INVALID {
-                map[v] = slots.len() as u32;
-                slots.push(v as u32);
+        let mut positions = Vec::with_capacity(self.live_verts);
+        for &v in vertices {
+            if self.vertex_alive(v) {
+                map[v as usize] = positions.len() as u32;
+                positions.push(self.pos[v as usize]);
             }
         }
-        let positions = slots.iter().map(|&v| self.pos[v as usize]).collect();
         let mut corners = Vec::with_capacity(self.live_faces * 4);
-        for f in 0..self.face_slots() as u32 {
+        for &f in faces {
             if self.face_alive(f) {
                 corners.extend(self.quad(f).map(|v| map[v as usize]));
             }
         }
-        Ok((QuadMesh::from_corners(positions, corners)?, slots))
+        QuadMesh::from_corners(positions, corners)
     }
 
     /// Checks every structural invariant (O(n)); for tests and debug assertions.

@@ -788,9 +788,27 @@ fn records_that_would_break_the_mesh_are_refused() {
     let mut faults = std::collections::BTreeSet::new();
     for name in ["grid4", "sphere3", "hole12"] {
         let file = File::parse(&vector(name));
-        for (c, raw) in file.chunks.iter().enumerate().take(3) {
+        // the first three records but moves of each of the first three chunks, and the first
+        // three vertex and edge rotations wherever they are in the file
+        let mut rotations = [0usize; 4];
+        for (c, raw) in file.chunks.iter().enumerate() {
             let recs = records(raw, chunk_start(&file, c));
-            for r in recs.iter().filter(|r| r.op & 3 != 0).take(3) {
+            let picked: Vec<_> = recs
+                .iter()
+                .filter(|r| r.op & 3 != 0)
+                .enumerate()
+                .filter(|(i, r)| {
+                    let kind = (r.op & 3) as usize;
+                    let early = c < 3 && *i < 3;
+                    let rotation = kind >= 2 && rotations[kind] < 3;
+                    if kind >= 2 && (early || rotation) {
+                        rotations[kind] += 1;
+                    }
+                    early || rotation
+                })
+                .map(|(_, r)| r)
+                .collect();
+            for r in picked {
                 let mut variants: Vec<Vec<u8>> = Vec::new();
                 let rb = &raw[r.at..r.end];
                 match r.op & 3 {

@@ -53,8 +53,8 @@ pub fn vectors() -> Vec<Vector> {
         },
         Vector {
             name: "hole12",
-            what: "12 x 12 grid with a 4 x 4 hole (two border loops; vertex and edge rotations, border-side splits), 12-bit grid, chunks of 8 records",
-            mesh: common::grid_with_hole(12, 4),
+            what: "12 x 12 grid with a 3 x 3 hole (two border loops; vertex and edge rotations, border-side splits), 12-bit grid, chunks of 8 records",
+            mesh: common::grid_with_hole(12, 3),
             opts: opts(8, 12),
         },
         Vector {
