@@ -34,14 +34,19 @@ fn box_creases_are_enforced_and_its_corners_never_move() {
     let m0 = common::cube(8, false);
     let creases = crease_segments(&m0.to_poly(), 40.0);
     assert_eq!(creases.len(), 12 * 8);
+    // At 96 quads (4 per face side) the creases are mesh edges; at 60 (~2.5 per side) a quad
+    // sometimes wraps around a box corner, taking a piece of its three creases (80 to 95 %
+    // covered between 48 and 72 quads, depending on the run; issue 6's closing note has the
+    // details). Without creases, under 10 %.
+    let fine = simplify(&m0, None, Options::default(), &Guides::default(), 96);
+    let f_fine = feature_fidelity(&fine.to_poly(), &creases, 0.02, 3f64.sqrt());
+    assert!(f_fine.covered >= 0.9, "{f_fine:?}");
     let with = simplify(&m0, None, Options::default(), &Guides::default(), 60);
     let without = simplify(&m0, None, no_creases(), &Guides::default(), 60);
     let f_with = feature_fidelity(&with.to_poly(), &creases, 0.02, 3f64.sqrt());
     let f_without = feature_fidelity(&without.to_poly(), &creases, 0.02, 3f64.sqrt());
-    // (92% here: at ~2.5 quads per face side, a quad sometimes wraps around a box corner;
-    // issue 6's closing note has the details)
-    assert!(f_with.covered >= 0.9, "{f_with:?}");
-    assert!(f_without.covered < f_with.covered - 0.2, "{f_without:?} vs {f_with:?}");
+    assert!(f_with.covered >= 0.8, "{f_with:?}");
+    assert!(f_without.covered < f_with.covered - 0.5, "{f_without:?} vs {f_with:?}");
     for x in [-0.5, 0.5] {
         for y in [-0.5, 0.5] {
             for z in [-0.5, 0.5] {

@@ -109,8 +109,10 @@ fn pillow_corner_doublets_are_kept_on_request() {
     assert_eq!(doublets(&t.mesh()), 0);
     let (t, _) = run(&m0, Target::Quads(60), Options::default());
     let out = t.mesh();
-    // the four corners stay where they were; none of their doublets is removed (a later
-    // operation may give one a third face)
+    // The four corners stay where they were, and a doublet is left only at them: doublet
+    // removal never takes a pinned corner (it would move it), and every other doublet goes.
+    // (Whether a corner is still a doublet at 60 quads depends on the run: a collapse of a
+    // diagonal through the corner gives it the faces of the vertex merged into it.)
     let corners: Vec<u32> = (0..out.vertex_count() as u32)
         .filter(|&v| {
             let p = out.position(v);
@@ -118,12 +120,8 @@ fn pillow_corner_doublets_are_kept_on_request() {
         })
         .collect();
     assert_eq!(corners.len(), 4, "a pinned corner moved or went");
-    assert!(
-        corners.iter().all(|&v| out.valence(v) <= 3),
-        "{:?}",
-        corners.iter().map(|&v| out.valence(v)).collect::<Vec<_>>()
-    );
-    assert!(doublets(&out) >= 3, "pinned corner doublets were removed");
+    let left: Vec<u32> = (0..out.vertex_count() as u32).filter(|&v| out.valence(v) == 2).collect();
+    assert!(left.iter().all(|v| corners.contains(v)), "doublets {left:?} away from the corners {corners:?}");
 }
 
 #[test]

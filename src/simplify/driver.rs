@@ -83,53 +83,9 @@ pub struct Simplifier {
     pub(crate) vorig: Vec<u32>,
     pub(crate) forig: Vec<u32>,
     /// Vertices that share (or shared) a face with a feature vertex (on a line, or a corner):
-    /// their moves are also checked for folds and against the surface (see
-    /// [`turns_from_surface`]). Never cleared.
+    /// where a collapse places one of them, the placement is also checked for folds (a thin
+    /// quad along a line can fold over it and keep its vector area). Never cleared.
     pub(crate) near_feature: Vec<bool>,
-}
-
-/// True if a face around `movers` (all moved to `to`; `skip` is the face that goes) would
-/// turn away from the surface under its centre: its normal against that of the reference
-/// triangle nearest to its (new) centroid, which it was not before. The plain flip test compares a face with itself before
-/// the move, and misses a face that a collapse folds around a feature corner (its corners on
-/// three sides of the corner, its normal a mix of theirs that points away from the side
-/// under its centre: fandisk at 924 quads).
-pub(crate) fn turns_from_surface(
-    m: &WorkMesh,
-    cons: &[Constraint],
-    reference: &ReferenceSurface,
-    movers: &[u32],
-    to: DVec3,
-    skip: u32,
-) -> bool {
-    for &v in movers {
-        for h in m.outgoing(v) {
-            let f = face_of(h);
-            if f == skip {
-                continue;
-            }
-            let q = m.quad(f);
-            let p = q.map(|x| if movers.contains(&x) { to } else { m.pos[x as usize] });
-            let hint = q.iter().find_map(|&x| match cons[x as usize] {
-                Constraint::Free(t) => Some(t),
-                _ => None,
-            });
-            let c = (p[0] + p[1] + p[2] + p[3]) * 0.25;
-            let t = match hint {
-                Some(t) => reference.project(c, t).1,
-                None => reference.nearest(c).1,
-            };
-            let n = reference.normal(t);
-            // (a face that already faces away, e.g. where the surface is thin at the scale of
-            // the quads, is left to the operations that remove it)
-            if super::work::quad_normal(p).dot(n) < 0.0
-                && super::work::quad_normal(q.map(|x| m.pos[x as usize])).dot(n) >= 0.0
-            {
-                return true;
-            }
-        }
-    }
-    false
 }
 
 /// True if the diagonal collapse `p` would leave a pinned interior vertex (a feature corner)
@@ -799,10 +755,8 @@ impl Simplifier {
         if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) {
             return Err(Reject::WouldFlip);
         }
-        if leaves_pinned_doublet(&self.m, &self.cons, &plan)
-            || turns_from_surface(&self.m, &self.cons, &self.reference, &[plan.keep, plan.gone], start, plan.face)
-        {
-            return Err(Reject::WouldFlip);
+        if leaves_pinned_doublet(&self.m, &self.cons, &plan) {
+            return Err(Reject::Constraint);
         }
         let rec = collapse_diagonal(&mut self.m, &plan, start);
         self.report.diagonal_collapses += 1;
@@ -918,13 +872,12 @@ impl Simplifier {
                     continue;
                 }
             };
-            let (cons, reference) = (&self.cons, &self.reference);
+            let cons = &self.cons;
             let no_flip = |m: &WorkMesh, p: &super::ops::diagonal_collapse::DiagonalPlan| {
-                if m.would_flip(&[p.keep, p.gone], start, p.face)
-                    || leaves_pinned_doublet(m, cons, p)
-                    || turns_from_surface(m, cons, reference, &[p.keep, p.gone], start, p.face)
-                {
+                if m.would_flip(&[p.keep, p.gone], start, p.face) {
                     Err(Reject::WouldFlip)
+                } else if leaves_pinned_doublet(m, cons, p) {
+                    Err(Reject::Constraint)
                 } else {
                     Ok(())
                 }
@@ -959,9 +912,7 @@ impl Simplifier {
             let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
             if squeezed
                 || self.m.would_flip(&[w], q, INVALID)
-                || (self.near_feature[w as usize]
-                    && (self.m.would_fold(w, q)
-                        || turns_from_surface(&self.m, &self.cons, &self.reference, &[w], q, INVALID)))
+                || (self.near_feature[w as usize] && self.m.would_fold(w, q))
             {
                 self.cons[w as usize] = saved;
                 break;

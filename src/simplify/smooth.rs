@@ -318,23 +318,6 @@ impl Simplifier {
         if old.distance_squared(q) >= safe && (self.m.would_flip_one(v, q) || (over && self.m.would_fold(v, q))) {
             return true;
         }
-        // Next to a feature, a thin quad along the line can fold over it within the safe
-        // radius (which bounds the change of the quad's normal, not of its corners'), and a
-        // face can turn away from the surface without turning over against itself (it wraps
-        // around a corner): fandisk at 2,157 and 647 quads.
-        if self.near_feature[v as usize]
-            && (self.m.would_fold(v, q)
-                || super::driver::turns_from_surface(
-                    &self.m,
-                    &self.cons,
-                    &self.reference,
-                    &[v],
-                    q,
-                    crate::mesh::INVALID,
-                ))
-        {
-            return true;
-        }
         if on_curve {
             let min = if over { OVER_MIN_GAP_REL_MU } else { MIN_EDGE_REL_MU } * self.mu;
             return self.squeezes_within(v, old, q, min) || self.m.would_fold(v, q);
