@@ -5,7 +5,7 @@
 //! Rotations: only profitable ones, most profitable first (profit rules in [`edge_rotation_profit`]
 //! and [`vertex_rotation_profit`]).
 //!
-//! Both queues are binary heaps with lazy deletion: an entry carries the priority it was pushed
+//! Both queues are (4-ary) heaps with lazy deletion: an entry carries the priority it was pushed
 //! with; when popped, the priority is recomputed, and an entry whose element changed since is
 //! re-pushed or dropped. An element is pushed again whenever its priority *improves* or its
 //! neighbourhood changes, so the heap never needs a linear scan.

@@ -84,9 +84,10 @@ pub(crate) fn morton_order(points: &[DVec3]) -> Vec<u32> {
 /// corner (ties in input order), each face's corners in their input order. Returns it, and
 /// for each new vertex and face its id in `m`. The simplifier's inner loops walk fans and
 /// stars of the working mesh, and every projection reads reference triangles and walks
-/// across their edges; with neighbours near each other in memory they miss the cache less
-/// (the bunny in Morton order simplifies ~20 % faster than in its file's order, and ~40 %
-/// faster than shuffled).
+/// across their edges; with neighbours near each other in memory they miss the cache less.
+/// Without this, the bunny to 3K quads took ~15 % longer in its file's order and ~25 %
+/// longer again with its vertices and faces shuffled; with it, the order of the input does
+/// not matter to the speed.
 fn spatially_ordered<const N: usize>(
     m: &NGonMesh<N>,
 ) -> Result<(NGonMesh<N>, Vec<u32>, Vec<u32>), crate::mesh::MeshError> {
