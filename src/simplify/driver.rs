@@ -658,9 +658,12 @@ impl Simplifier {
     /// Step 2a.ii: collapses the shortest element that can be collapsed. Returns false if
     /// none is left.
     fn collapse_shortest(&mut self, sink: &mut dyn OpSink) -> bool {
-        if self.cq.len() > 16 * self.m.quad_count() + 4096 {
+        if self.cq.len() > 6 * self.m.quad_count() + 4096 {
             // Drops the stale entries and those of dead faces (faces never come back to life,
-            // so these would only be popped and skipped).
+            // so these would only be popped and skipped). A mesh has 4 to 5 live candidates
+            // per quad, so this runs every few thousand collapses and keeps the heap small
+            // (bunny to 3K: 18 times, each O(n); a heap of up to 16 entries per quad was 3 to 10 %
+            // slower).
             let (cs, ids, m) = (&mut self.cs, self.ids, &self.m);
             self.cq.retain(|k, id| {
                 let slot = &mut cs[ids.collapse_slot(id)];

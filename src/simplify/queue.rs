@@ -215,11 +215,32 @@ impl Heap4 {
         Some(top)
     }
 
+    /// Keeps the entries `keep` accepts, and restores the heap order in O(n) (Floyd: sifts
+    /// each parent down, from the last one up).
     fn retain(&mut self, keep: impl FnMut(&u64) -> bool) {
         self.v.retain(keep);
-        let mut v = std::mem::take(&mut self.v);
-        v.sort_unstable(); // a sorted array is a heap
-        self.v = v;
+        let v = &mut self.v;
+        let n = v.len();
+        if n < 2 {
+            return;
+        }
+        for start in (0..=(n - 2) / 4).rev() {
+            let x = v[start];
+            let mut i = start;
+            loop {
+                let c = 4 * i + 1;
+                if c >= n {
+                    break;
+                }
+                let b = (c..(c + 4).min(n)).min_by_key(|&j| v[j]).unwrap_or(c);
+                if v[b] >= x {
+                    break;
+                }
+                v[i] = v[b];
+                i = b;
+            }
+            v[i] = x;
+        }
     }
 }
 
@@ -269,7 +290,7 @@ impl MinQueue {
     pub fn len(&self) -> usize {
         self.heap.v.len()
     }
-    /// Drops entries `keep` rejects (stale ones), in O(n log n).
+    /// Drops entries `keep` rejects (stale ones), in O(n).
     pub fn retain(&mut self, mut keep: impl FnMut(f32, u32) -> bool) {
         self.heap.retain(|&x| {
             let (k, e) = unpack(x);
