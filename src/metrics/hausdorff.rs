@@ -39,7 +39,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::sync::atomic::{AtomicU64, Ordering};
 
-/// How to sample for [`super::hausdorff`].
+/// How to sample for [`super::hausdorff()`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HausdorffOptions {
     /// Edge and face sample budget `N` per direction (each of the two sets gets about `N`,

@@ -66,7 +66,7 @@
 //! of the referenced vertices with finite coordinates (the evaluator uses all referenced
 //! vertices, so it is NaN when one is NaN).
 //!
-//! **Hausdorff distance** ([`hausdorff`]) between a mesh and a reference: both are
+//! **Hausdorff distance** ([`hausdorff()`]) between a mesh and a reference: both are
 //! triangulated (triangles as they are, quads split on the **shorter diagonal**, ties on
 //! `0-2`, n-gons fanned from the first corner, faces with fewer than 3 corners dropped),
 //! each is sampled densely and deterministically (every used vertex; every unique edge of

@@ -359,7 +359,8 @@ impl WorkMesh {
         self.check_with(|_| allow_doublets)
     }
 
-    /// [`Self::check`] with doublets allowed exactly at the vertices `allow_doublet` accepts.
+    /// Checks every structural invariant, as `check` (for tests) does, with doublets allowed
+    /// exactly at the vertices `allow_doublet` accepts.
     pub fn check_with(&self, allow_doublet: impl Fn(u32) -> bool) -> Result<(), MeshError> {
         let mut corners_of = vec![0usize; self.vhe.len()];
         let mut live_f = 0;

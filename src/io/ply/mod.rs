@@ -1,15 +1,16 @@
 //! Stanford PLY: `ascii`, `binary_little_endian` and `binary_big_endian`.
 //!
-//! Read: every element and property the header declares, in file order. The `vertex`
-//! element needs scalar `x`, `y`, `z` (any numeric type); every *other scalar* vertex
-//! property goes into [`PolyMesh::vertex_scalars`] under its name (normals, colours,
-//! `quality`, ...), vertex list properties are skipped. The `face` element needs a list
-//! property `vertex_indices` or `vertex_index` (any integer count and index types); other
-//! face properties (flags, colours, texture-coordinate lists) are skipped. An `edge` element
-//! with scalar integer `vertex1` and `vertex2` goes into [`PolyMesh::edges`]. Any other
-//! element (`material`, `tristrips`, ...) is skipped, list properties included. ASCII values
-//! are parsed as their declared type (a `float` is rounded to `f32`), so every type reads
-//! back exactly what a writer of that type meant.
+//! Read: every element and property the header declares, in file order. The `vertex` element
+//! needs scalar `x`, `y`, `z` (any numeric type); every *other scalar* vertex property goes
+//! into [`PolyMesh::vertex_scalars`](crate::mesh::PolyMesh::vertex_scalars) under its name
+//! (normals, colours, `quality`, ...), vertex list properties are skipped. The `face` element
+//! needs a list property `vertex_indices` or `vertex_index` (any integer count and index
+//! types); other face properties (flags, colours, texture-coordinate lists) are skipped. An
+//! `edge` element with scalar integer `vertex1` and `vertex2` goes into
+//! [`PolyMesh::edges`](crate::mesh::PolyMesh::edges). Any other element (`material`,
+//! `tristrips`, ...) is skipped, list properties included. ASCII values are parsed as their
+//! declared type (a `float` is rounded to `f32`), so every type reads back exactly what a
+//! writer of that type meant.
 //!
 //! Untrusted input: each element's count is checked against the bytes left (each row needs
 //! at least the sum of its fixed sizes in binary, two bytes per value in ASCII) before

@@ -1,7 +1,7 @@
 //! The paper's local operations on the working quad mesh (Sec. 3.2), each as a pair: a
 //! `check_*` that returns a plan or a [`Reject`], and the function that executes the plan
 //! and returns the log record. Every operation keeps the invariants of
-//! [`WorkMesh::check`](super::work::WorkMesh::check) when its check passed (tested after
+//! [`WorkMesh::check_with`](super::work::WorkMesh::check_with) when its check passed (tested after
 //! every operation in the tests).
 //!
 //! Consistency (Sec. 3.2.4): the checks refuse any result with an edge from a vertex to
