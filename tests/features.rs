@@ -51,7 +51,13 @@ fn box_creases_are_enforced_and_its_corners_never_move() {
         for y in [-0.5, 0.5] {
             for z in [-0.5, 0.5] {
                 let c = DVec3::new(x, y, z);
-                assert!(with.positions().contains(&c), "corner {c} moved");
+                for m in [&with, &fine] {
+                    let v = m.positions().iter().position(|&p| p == c);
+                    let v = v.unwrap_or_else(|| panic!("corner {c} moved")) as u32;
+                    // a box corner keeps a face on each of its three sides: no collapse may
+                    // leave it a doublet, which could not be removed (it would move the corner)
+                    assert!(m.valence(v) >= 3, "corner {c} has {} faces", m.valence(v));
+                }
             }
         }
     }

@@ -810,6 +810,11 @@ impl Simplifier {
             if self.is_feature_edge(self.m.origin(g), self.m.dest(g)) {
                 continue;
             }
+            // (the rotation takes a face from both ends of `g`; `x` is meant to lose one)
+            let y = if self.m.origin(g) == x { self.m.dest(g) } else { self.m.origin(g) };
+            if self.pinned_at_three(y) {
+                continue;
+            }
             for spin in spins {
                 let Ok(plan) = check_rotate_edge(&self.m, g, spin) else { continue };
                 let faces = [face_of(g), face_of(self.m.twin(g))];
@@ -876,10 +881,16 @@ impl Simplifier {
                 }
             };
             let cons = &self.cons;
+            // (the rotation takes an edge from each spoke end: a pinned one must not be left
+            // with two faces, see `leaves_pinned_doublet`)
+            let spokes: Vec<u32> = rot.fan.iter().map(|&h| self.m.dest(h)).collect();
             let no_flip = |m: &WorkMesh, p: &super::ops::diagonal_collapse::DiagonalPlan| {
+                let pinned_doublet = |v: u32| {
+                    v != p.gone && cons[v as usize] == Constraint::Pinned && !m.is_border_vertex(v) && m.valence(v) == 2
+                };
                 if m.would_flip(&[p.keep, p.gone], start, p.face) {
                     Err(Reject::WouldFlip)
-                } else if leaves_pinned_doublet(m, cons, p) {
+                } else if leaves_pinned_doublet(m, cons, p) || spokes.iter().any(|&v| pinned_doublet(v)) {
                     Err(Reject::Constraint)
                 } else {
                     Ok(())
