@@ -258,9 +258,12 @@ impl Simplifier {
     /// diagonal) that is then nearer than `min`.
     fn squeezes_within(&self, v: u32, old: DVec3, q: DVec3, min: f64) -> bool {
         self.m.outgoing(v).any(|h| {
+            // the two edge neighbours in this face, and the diagonal one (a curve vertex can
+            // slide onto the corner across its face: beetle at 149 quads, a diagonal of 0)
             let u = self.m.pos[self.m.dest(h) as usize];
             let w = self.m.pos[self.m.origin(prev(h)) as usize];
-            [u, w].iter().any(|&p| p.distance(q) < min && p.distance(q) < p.distance(old))
+            let d = self.m.pos[self.m.origin(super::work::step(h, 2)) as usize];
+            [u, w, d].iter().any(|&p| p.distance(q) < min && p.distance(q) < p.distance(old))
         })
     }
 
