@@ -142,6 +142,14 @@ pub(crate) mod journal {
         let k = (tag & 7) as usize;
         FIXED[k] as usize + COUNTED[k] as usize * (tag >> SHIFT) as usize
     }
+
+    /// The whole entry that starts at word `at` of `changes` (none if the journal is
+    /// malformed there: a zero length, or cut short).
+    #[inline(always)]
+    pub fn entry(changes: &[u32], at: usize) -> Option<&[u32]> {
+        let n = len(changes[at]);
+        changes.get(at..at + n).filter(|_| n > 0)
+    }
 }
 
 /// The mesh of one level.
@@ -1299,13 +1307,12 @@ impl LevelMesh {
                     at += self.replay_pos16(&changes[at..], true);
                     continue;
                 }
-                let len = journal::len(tag);
-                let Some(e) = changes.get(at..at + len).filter(|_| len > 0) else {
+                let Some(e) = journal::entry(changes, at) else {
                     debug_assert!(false, "a malformed journal at word {at}");
                     return;
                 };
                 self.replay_entry::<true>(e);
-                at += len;
+                at += e.len();
             }
         } else {
             // Backwards, entry by entry from the last. Moves of positions are undone on the
@@ -1323,13 +1330,13 @@ impl LevelMesh {
                     at += self.replay_pos16(&changes[at..], false);
                     continue;
                 }
-                let len = journal::len(tag);
-                if len == 0 || at + len > changes.len() {
+                let Some(e) = journal::entry(changes, at) else {
                     debug_assert!(false, "a malformed journal at word {at}");
                     break;
-                }
+                };
+                let len = e.len();
                 if tag & 7 == journal::POS {
-                    let (v, d) = journal::pos(&changes[at + 1..at + 5]);
+                    let (v, d) = journal::pos(&e[1..5]);
                     self.replay_pos(v, d, false);
                 } else {
                     if n < starts.len() {
@@ -1342,9 +1349,9 @@ impl LevelMesh {
                 at += len;
             }
             for &a in undo.iter().rev().chain(starts[..n.min(starts.len())].iter().rev()) {
+                // (whole: the walk above checked every entry)
                 let a = a as usize;
-                let len = journal::len(changes[a]);
-                self.replay_entry::<false>(&changes[a..a + len]);
+                self.replay_entry::<false>(&changes[a..a + journal::len(changes[a])]);
             }
             self.undo = undo;
         }
