@@ -95,13 +95,12 @@ pub struct Simplifier {
 /// turned over against the surface). Doublets at corners that the input has (a pillow's,
 /// Fig. 4) are kept; this only stops new ones.
 fn leaves_pinned_doublet(m: &WorkMesh, cons: &[Constraint], p: &super::ops::diagonal_collapse::DiagonalPlan) -> bool {
-    m.quad(p.face).iter().any(|&v| {
-        v != p.keep
-            && v != p.gone
-            && cons[v as usize] == Constraint::Pinned
-            && !m.is_border_vertex(v)
-            && m.valence(v) == 3
-    })
+    m.quad(p.face).iter().any(|&v| v != p.keep && v != p.gone && pinned_with(m, cons, v, 3))
+}
+
+/// True if `v` is a pinned interior vertex (a feature corner) with `faces` faces.
+fn pinned_with(m: &WorkMesh, cons: &[Constraint], v: u32, faces: usize) -> bool {
+    cons[v as usize] == Constraint::Pinned && !m.is_border_vertex(v) && m.valence(v) == faces
 }
 
 /// Forwards records to `sink` with the input's vertex and face ids.
@@ -675,17 +674,17 @@ impl Simplifier {
         }
         while let Some((k, id)) = self.cq.pop() {
             self.report.queue_pops += 1;
-            let slot = &mut self.cs[self.ids.collapse_slot(id)];
-            if k != slot.key {
+            let at = self.ids.collapse_slot(id);
+            if k != self.cs[at].key {
                 continue; // stale (or no longer queued)
             }
-            slot.key = UNQUEUED;
+            self.cs[at].key = UNQUEUED;
             let e = self.ids.collapse_elem(id);
             let Some(cur) = self.collapse_key(e) else { continue };
             let cur = quantize(cur);
             if cur > k * (1.0 + SLACK) {
                 self.cq.push(cur, id);
-                self.cs[self.ids.collapse_slot(id)].key = cur;
+                self.cs[at].key = cur;
                 continue;
             }
             let done = match e {
@@ -744,7 +743,7 @@ impl Simplifier {
     /// True if `v` is a pinned interior vertex with three faces: taking one away would leave
     /// a doublet that cannot be removed (see [`leaves_pinned_doublet`]).
     fn pinned_at_three(&self, v: u32) -> bool {
-        self.cons[v as usize] == Constraint::Pinned && !self.m.is_border_vertex(v) && self.m.valence(v) == 3
+        pinned_with(&self.m, &self.cons, v, 3)
     }
 
     fn try_diagonal(&mut self, f: u32, k: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
@@ -883,14 +882,15 @@ impl Simplifier {
             let cons = &self.cons;
             // (the rotation takes an edge from each spoke end: a pinned one must not be left
             // with two faces, see `leaves_pinned_doublet`)
-            let spokes: Vec<u32> = rot.fan.iter().map(|&h| self.m.dest(h)).collect();
+            // (only the pinned ones are kept: in the usual case, none, and no allocation)
+            let spokes: Vec<u32> =
+                rot.fan.iter().map(|&h| self.m.dest(h)).filter(|&v| cons[v as usize] == Constraint::Pinned).collect();
             let no_flip = |m: &WorkMesh, p: &super::ops::diagonal_collapse::DiagonalPlan| {
-                let pinned_doublet = |v: u32| {
-                    v != p.gone && cons[v as usize] == Constraint::Pinned && !m.is_border_vertex(v) && m.valence(v) == 2
-                };
                 if m.would_flip(&[p.keep, p.gone], start, p.face) {
                     Err(Reject::WouldFlip)
-                } else if leaves_pinned_doublet(m, cons, p) || spokes.iter().any(|&v| pinned_doublet(v)) {
+                } else if leaves_pinned_doublet(m, cons, p)
+                    || spokes.iter().any(|&v| v != p.gone && pinned_with(m, cons, v, 2))
+                {
                     Err(Reject::Constraint)
                 } else {
                     Ok(())

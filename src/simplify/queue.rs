@@ -69,14 +69,7 @@ impl Ids {
     /// ids themselves order ties in the heap, so they keep their numbering.)
     #[inline]
     pub fn collapse_slot(&self, id: u32) -> usize {
-        let id = id as usize;
-        let d = 2 * self.faces as usize;
-        if id < d {
-            6 * (id >> 1) + (id & 1)
-        } else {
-            let h = id - d;
-            6 * (h >> 2) + 2 + (h & 3)
-        }
+        self.collapse_slot_of(self.collapse_elem(id))
     }
     /// [`Self::collapse_slot`] of element `e`.
     #[inline]
@@ -89,10 +82,9 @@ impl Ids {
     /// The face of collapse `id`.
     #[inline]
     pub fn collapse_face(&self, id: u32) -> u32 {
-        if id < 2 * self.faces {
-            id / 2
-        } else {
-            (id - 2 * self.faces) / 4
+        match self.collapse_elem(id) {
+            CollapseElem::Diagonal(f, _) => f,
+            CollapseElem::Edge(h) => h / 4,
         }
     }
     pub fn rotate(&self, e: RotateElem) -> u32 {
@@ -163,9 +155,15 @@ struct Heap4 {
 
 impl Heap4 {
     fn push(&mut self, x: u64) {
+        let i = self.v.len();
+        self.v.push(x);
+        self.sift_up(i, x);
+    }
+
+    /// Puts `x` at hole `i` or above it, moving the larger parents down.
+    #[inline]
+    fn sift_up(&mut self, mut i: usize, x: u64) {
         let v = &mut self.v;
-        let mut i = v.len();
-        v.push(x);
         while i > 0 {
             let p = (i - 1) / 4;
             if v[p] <= x {
@@ -203,15 +201,7 @@ impl Heap4 {
             v[i] = v[b];
             i = b;
         }
-        while i > 0 {
-            let p = (i - 1) / 4;
-            if v[p] <= last {
-                break;
-            }
-            v[i] = v[p];
-            i = p;
-        }
-        v[i] = last;
+        self.sift_up(i, last);
         Some(top)
     }
 

@@ -54,7 +54,7 @@ fn centroid_split(m: &QuadMesh) -> Result<TriMesh, crate::mesh::MeshError> {
 /// A spatial order of `points` (Morton, or Z-order, of their cells on a grid of 2^21 per
 /// axis over their bounding box; ties in index order): point `order[i]` comes `i`-th. Points
 /// near each other in space come near each other in the order, mostly.
-pub(crate) fn morton_order(points: &[DVec3]) -> Vec<u32> {
+fn morton_order(points: &[DVec3]) -> Vec<u32> {
     fn spread(x: u64) -> u64 {
         // the 21 low bits of `x` to every third bit
         let mut x = x & 0x1f_ffff;

@@ -10,7 +10,7 @@
 //! twice (see [`Simplifier::relaxed_and_safe`]).
 
 use super::driver::Simplifier;
-use super::work::{next, prev};
+use super::work::{next, prev, step};
 use crate::mesh::INVALID;
 use crate::oplog::{Move, OpSink, Record};
 use glam::DVec3;
@@ -98,7 +98,7 @@ impl Simplifier {
         let mut n = 0u32;
         let mut last = INVALID;
         for h in m.outgoing(v) {
-            let (u, w) = (m.dest(h), m.origin(super::work::step(h, 2)));
+            let (u, w) = (m.dest(h), m.origin(step(h, 2)));
             f += spring(x, m.pos[u as usize], rest(u), &mut near)
                 + spring(x, m.pos[w as usize], std::f64::consts::SQRT_2 * rest(w), &mut near);
             n += 2;
@@ -262,7 +262,7 @@ impl Simplifier {
             // slide onto the corner across its face: beetle at 149 quads, a diagonal of 0)
             let u = self.m.pos[self.m.dest(h) as usize];
             let w = self.m.pos[self.m.origin(prev(h)) as usize];
-            let d = self.m.pos[self.m.origin(super::work::step(h, 2)) as usize];
+            let d = self.m.pos[self.m.origin(step(h, 2)) as usize];
             [u, w, d].iter().any(|&p| p.distance(q) < min && p.distance(q) < p.distance(old))
         })
     }
