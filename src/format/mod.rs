@@ -29,6 +29,8 @@
 //!   stores one fine residual against a parallelogram prediction and a few small integers;
 //! - smoothing moves are carried only when a vertex drifts from what a reader shows by more
 //!   than a tolerance, so every level stays within `tolerance · mu(n)` of the simplifier;
+//!   the writer makes two passes over the simplifier's log, so that each move can go where
+//!   the vertex stays within tolerance for longest (see `writer`);
 //! - records are grouped in independently zstd-compressed chunks with a CRC-32 each and an
 //!   index up front, so a stream can refine chunk by chunk and a reader can seek.
 
@@ -189,17 +191,78 @@ pub fn view_digest(quads: &[[u32; 4]], positions: &[[i32; 3]], vertex_origin: &[
     faces.chain(verts).fold(0u64, u64::wrapping_add)
 }
 
+/// The first pass's sink: the writer's pass, the observer, and a copy of the log for the
+/// second pass.
 struct Tee<'a, 'b> {
     a: &'a mut writer::Pass,
     b: Option<&'b mut dyn OpSink>,
+    replay: &'a mut Replay,
 }
 
 impl OpSink for Tee<'_, '_> {
     fn record(&mut self, r: &Record) {
         self.a.record(r);
+        self.replay.record(r);
         if let Some(b) = self.b.as_deref_mut() {
             b.record(r);
         }
+    }
+}
+
+/// The simplifier's log as the writer's pass reads it: between two operations only each
+/// vertex's last move counts (the pass looks at true positions when a level closes, at the
+/// next operation), so only those are kept.
+#[derive(Default)]
+struct Replay {
+    /// Operations, each with the number of moves before it.
+    ops: Vec<(usize, Record)>,
+    /// Moves `(vertex, to)`.
+    moves: Vec<(u32, glam::DVec3)>,
+    /// Where in `moves` each vertex's last move since the last operation is, or `usize::MAX`.
+    at: Vec<usize>,
+    /// Start of the moves since the last operation.
+    since: usize,
+}
+
+impl OpSink for Replay {
+    fn record(&mut self, r: &Record) {
+        match r {
+            Record::Move(m) => {
+                let v = m.vertex as usize;
+                if v >= self.at.len() {
+                    self.at.resize(v + 1, usize::MAX);
+                }
+                match self.at[v] {
+                    i if i != usize::MAX && i >= self.since => self.moves[i].1 = m.to,
+                    _ => {
+                        self.at[v] = self.moves.len();
+                        self.moves.push((m.vertex, m.to));
+                    }
+                }
+            }
+            _ => {
+                self.since = self.moves.len();
+                self.ops.push((self.moves.len(), r.clone()));
+            }
+        }
+    }
+}
+
+impl Replay {
+    /// Sends the kept log to `sink`.
+    fn send(&self, sink: &mut dyn OpSink) {
+        let mut next = 0;
+        let mut moves_to = |sink: &mut dyn OpSink, end: usize| {
+            for &(vertex, to) in &self.moves[next..end] {
+                sink.record(&Record::Move(crate::oplog::Move { vertex, from: to, to }));
+            }
+            next = end;
+        };
+        for (before, r) in &self.ops {
+            moves_to(sink, *before);
+            sink.record(r);
+        }
+        moves_to(sink, self.moves.len());
     }
 }
 
@@ -242,20 +305,34 @@ pub fn bake_observed(
         return Err(BakeError::Input("a coordinate is not finite".into()));
     }
     let quant = Quant::over(m0.positions(), opts.bits_per_axis);
-    let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu);
+    // First pass: the log's true positions at every check. Second pass, over the same log:
+    // each move goes where it stays within tolerance for the most checks to come.
+    let mut first = writer::Pass::new(m0, quant, opts.tolerance_rel_mu).surveying();
     let mut s = Simplifier::new(m0, reference, opts.simplify.clone())?;
     let target = match opts.base_quads {
         Some(n) => Target::Quads(n.max(1)),
         None => Target::Coarsest,
     };
+    let mut replay = Replay::default();
     let report = {
-        let mut tee = Tee { a: &mut pass, b: observer };
+        let mut tee = Tee { a: &mut first, b: observer, replay: &mut replay };
         s.run(target, &mut tee, progress)
     };
+    first.finish();
+    if let Some(e) = first.error.take() {
+        return Err(e);
+    }
+    let future = writer::Future::new(first.survey.as_deref().unwrap_or_default(), m0.vertex_count());
+    let log_moves = first.stats.log_moves;
+    drop(first);
+    let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu).ahead_of(future);
+    replay.send(&mut pass);
+    drop(replay);
     pass.finish();
     if let Some(e) = pass.error.take() {
         return Err(e);
     }
+    pass.stats.log_moves = log_moves;
     let mut baked = encode::encode_pass(&pass, m0, opts)?;
     baked.report.simplifier = report;
     Ok(baked)
