@@ -322,7 +322,10 @@ pub fn bake_observed(
     if let Some(e) = first.error.take() {
         return Err(e);
     }
-    let future = writer::Future::new(first.survey.as_deref().unwrap_or_default(), m0.vertex_count());
+    let survey = first.survey.take().unwrap_or_default();
+    let normals = surface_normals(&survey, m0, reference)?;
+    let future = writer::Future::new(&survey, &normals, m0.vertex_count());
+    drop(survey);
     let log_moves = first.stats.log_moves;
     drop(first);
     let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu).ahead_of(future);
@@ -336,6 +339,37 @@ pub fn bake_observed(
     let mut baked = encode::encode_pass(&pass, m0, opts)?;
     baked.report.simplifier = report;
     Ok(baked)
+}
+
+/// The unit normal of the surface (`reference`, or `m0` split into triangles) nearest each
+/// surveyed position; the same for any number of threads.
+fn surface_normals(
+    survey: &[(u32, u32, glam::DVec3)],
+    m0: &QuadMesh,
+    reference: Option<&TriMesh>,
+) -> Result<Vec<glam::DVec3>, BakeError> {
+    use rayon::prelude::*;
+    let bvh = match reference {
+        Some(t) => crate::surface::TriangleBvh::new(t.positions(), &t.faces().collect::<Vec<_>>()),
+        None => {
+            let tris: Vec<[u32; 3]> = m0.faces().flat_map(|[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
+            crate::surface::TriangleBvh::new(m0.positions(), &tris)
+        }
+    }
+    .map_err(|e| BakeError::Input(format!("reference surface: {e}")))?;
+    let bvh = &bvh;
+    Ok(survey
+        .par_chunks(4096)
+        .flat_map_iter(|chunk| {
+            let mut hint = 0;
+            chunk.iter().map(move |&(_, _, p)| {
+                let h = bvh.closest_hinted(p, hint);
+                hint = h.triangle;
+                let [a, b, c] = bvh.triangle(h.triangle);
+                (b - a).cross(c - a).normalize_or_zero()
+            })
+        })
+        .collect())
 }
 
 /// [`bake`] and write the file atomically to `path`.
