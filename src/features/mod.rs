@@ -21,7 +21,10 @@
 //! corners) is shorter than `feature_min_length_rel_mu` (default 2) current edge lengths, it
 //! retires and its corners are released (`Options::feature_min_length_rel_mu`); borders
 //! never retire. Without this, short lines of scans and coarse cages pin short edges and,
-//! on a coarse cage, can leave no legal collapse long before the target.
+//! on a coarse cage, can leave no legal collapse long before the target. Likewise corners
+//! nearer each other than `corner_cluster_rel_mu` (default 0.75) current edge lengths are
+//! released but one, where the most lines meet (`Options::corner_cluster_rel_mu`); corners
+//! on borders stay.
 //!
 //! **Density maps** (Sec. 4.1) give the prescribed ratio `lambda` between the local edge
 //! length and the mean edge length: `lambda = 0.5` asks for edges half as long as average.

@@ -106,15 +106,20 @@ impl Simplifier {
 
 impl Simplifier {
     /// Retires the feature lines now shorter than `feature_min_length_rel_mu * mu`
-    /// ([`Curves::retire_shorter_than`](super::reference::Curves::retire_shorter_than)):
-    /// their vertices become free, the corners only they made are released (unless they
-    /// carry a doublet; a released corner moves to a live line through it if there is one),
-    /// and the collapses around those vertices are queued again.
+    /// ([`Curves::retire_shorter_than`](super::reference::Curves::retire_shorter_than)) and
+    /// releases the corners of clusters closer than `corner_cluster_rel_mu * mu`
+    /// ([`Curves::release_clusters`](super::reference::Curves::release_clusters)): the
+    /// retired lines' vertices become free, the corners no longer alive are released
+    /// (unless they carry a doublet; a released corner moves to a live line through it if
+    /// there is one), and the collapses around those vertices are queued again.
     /// Returns whether any line retired.
     pub(crate) fn retire_features(&mut self) -> bool {
-        if !self.curves.has_attractors()
-            || !self.curves.retire_shorter_than(self.opts.feature_min_length_rel_mu * self.mu)
-        {
+        if !self.curves.has_attractors() {
+            return false;
+        }
+        let retired = self.curves.retire_shorter_than(self.opts.feature_min_length_rel_mu * self.mu);
+        let released = self.curves.release_clusters(self.opts.corner_cluster_rel_mu * self.mu);
+        if !retired && !released {
             return false;
         }
         let tol = self.pin_tol;

@@ -111,6 +111,12 @@ pub struct Options {
     /// longer enforced, and its corners released, as the mesh coarsens past what it can
     /// follow. 0 keeps every line. Default 2.
     pub feature_min_length_rel_mu: f64,
+    /// Feature corners nearer each other than this many current edge lengths `mu` are
+    /// released but one (the one where the most lines meet) as the mesh coarsens: two
+    /// pinned vertices that near each other force an edge or diagonal that short (scans
+    /// have such clusters where creases meet or turn in noise). Corners on a border stay.
+    /// 0 keeps every corner. Default 0.75.
+    pub corner_cluster_rel_mu: f64,
 }
 
 impl Default for Options {
@@ -131,6 +137,7 @@ impl Default for Options {
             min_crease_length_rel: 20.0,
             feature_radius: 0.75,
             feature_min_length_rel_mu: 2.0,
+            corner_cluster_rel_mu: 0.75,
         }
     }
 }

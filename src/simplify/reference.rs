@@ -44,6 +44,9 @@ pub(crate) struct Curves {
     /// Why each corner is one: `(line, shared)`, a turn or open end of `line` (`false`) or a
     /// point where `line` meets other lines (`true`).
     corner_why: Vec<Vec<(u32, bool)>>,
+    /// Corners released because another corner is too near (see
+    /// [`Curves::release_clusters`]).
+    released: Vec<bool>,
     bvh: Option<TriangleBvh>,
     /// Index over the attracting segments only, and their segment ids.
     attract_bvh: Option<(TriangleBvh, Vec<u32>)>,
@@ -115,6 +118,7 @@ impl Curves {
             c.corners.push(DVec3::from_array(coords(&run[0].0)));
             c.corner_why.push(run.iter().map(|&(_, l, sh)| (l, sh)).collect());
         }
+        c.released = vec![false; c.corners.len()];
         c.seg_lambda = vec![[1.0; 2]; c.seg.len()];
         if !c.seg.is_empty() {
             let pos: Vec<DVec3> = c.seg.iter().flat_map(|s| [s[0], s[1]]).collect();
@@ -160,10 +164,52 @@ impl Curves {
     }
 
     /// Whether corner `c` is still a corner: a turn or end of a live line, or a point where
-    /// two live lines meet.
+    /// two live lines meet, and not released.
     pub fn corner_alive(&self, c: usize) -> bool {
         let why = &self.corner_why[c];
-        why.iter().any(|&(l, sh)| !sh && self.live(l)) || why.iter().filter(|&&(l, sh)| sh && self.live(l)).count() >= 2
+        !self.released[c]
+            && (why.iter().any(|&(l, sh)| !sh && self.live(l))
+                || why.iter().filter(|&&(l, sh)| sh && self.live(l)).count() >= 2)
+    }
+
+    /// Releases the corners of feature lines that lie within `min_dist` of another live
+    /// corner: the mesh cannot give two pinned vertices that near each other edges of its
+    /// length, and a quad holding both has an edge or diagonal far too short (scans have
+    /// such clusters where creases meet or turn in noise). Of a cluster, the corner where
+    /// the most live lines meet stays (the lowest index among equals); corners on a border
+    /// never go. Returns whether any corner was released.
+    pub fn release_clusters(&mut self, min_dist: f64) -> bool {
+        if !(min_dist > 0.0) {
+            return false;
+        }
+        let reasons = |c: usize| self.corner_why[c].iter().filter(|&&(l, _)| self.live(l)).count();
+        let on_border: Vec<bool> = (0..self.corners.len())
+            .map(|c| self.corner_why[c].iter().any(|&(l, _)| self.live(l) && !self.attracts[l as usize]))
+            .collect();
+        let mut order: Vec<usize> = (0..self.corners.len()).filter(|&c| self.corner_alive(c)).collect();
+        order.sort_by_key(|&c| (!on_border[c], std::cmp::Reverse(reasons(c)), c));
+        let cell = |p: DVec3| (p / min_dist).floor().as_i64vec3().to_array();
+        let mut kept: std::collections::HashMap<[i64; 3], Vec<usize>> = std::collections::HashMap::new();
+        let mut any = false;
+        for c in order {
+            let p = self.corners[c];
+            let [x, y, z] = cell(p);
+            let near = (-1..=1).any(|i| {
+                (-1..=1).any(|j| {
+                    (-1..=1).any(|k| {
+                        kept.get(&[x + i, y + j, z + k])
+                            .is_some_and(|v| v.iter().any(|&o| self.corners[o].distance(p) < min_dist))
+                    })
+                })
+            });
+            if near && !on_border[c] {
+                self.released[c] = true;
+                any = true;
+            } else {
+                kept.entry([x, y, z]).or_default().push(c);
+            }
+        }
+        any
     }
 
     /// Index of the corner nearest to `p` within `tol`, if any.
@@ -497,6 +543,38 @@ mod tests {
         assert!(c.live_segment_near(DVec3::new(2.5, 1.0, 0.0), 1e-9).is_some());
         assert!(c.retire_shorter_than(100.0));
         assert!(!c.has_attractors());
+    }
+
+    #[test]
+    fn corners_in_a_cluster_are_released_but_the_busiest() {
+        let line = |pts: &[[f64; 3]], source| FeatureLine {
+            points: pts.iter().map(|&p| DVec3::from_array(p)).collect(),
+            closed: false,
+            source,
+        };
+        // three creases meeting at the origin; creases ending 0.3 and 0.7 from it; a border
+        // ending 0.5 from it
+        let a = line(&[[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]], FeatureSource::Crease);
+        let b = line(&[[0.0, 0.0, 0.0], [0.0, 5.0, 0.0]], FeatureSource::Crease);
+        let c3 = line(&[[0.0, 0.0, 0.0], [-5.0, -5.0, 0.0]], FeatureSource::Crease);
+        let d = line(&[[0.3, 0.0, 0.0], [0.3, 0.0, 5.0]], FeatureSource::Crease);
+        let e = line(&[[0.7, 0.0, 0.0], [0.7, 5.0, 0.0]], FeatureSource::Crease);
+        let f = line(&[[0.0, -0.5, 0.0], [0.0, -5.0, 0.0]], FeatureSource::Border);
+        let mut c = Curves::new(&[a, b, c3, d, e, f], 50.0);
+        let alive =
+            |c: &Curves, p: [f64; 3]| c.corner_index_near(DVec3::from_array(p), 1e-9).map(|i| c.corner_alive(i));
+        let pts = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.7, 0.0, 0.0], [0.0, -0.5, 0.0]];
+        assert_eq!(pts.map(|p| alive(&c, p)), [Some(true); 4]);
+        assert!(!c.release_clusters(0.0)); // 0 keeps every corner
+        assert!(!c.release_clusters(0.25)); // none is that near another
+        assert!(c.release_clusters(0.35));
+        // the junction of three lines stays and the end 0.3 from it goes; the end 0.7 from
+        // it (0.4 from the one that went) stays, and so does the border's
+        assert_eq!(pts.map(|p| alive(&c, p).unwrap()), [true, false, true, true]);
+        assert!(!c.release_clusters(0.35)); // nothing more at that distance
+                                            // a border corner never goes, and takes precedence: the junction, 0.5 from it, goes
+        assert!(c.release_clusters(0.6));
+        assert_eq!(pts.map(|p| alive(&c, p).unwrap()), [false, false, true, true]);
     }
 
     fn sphere(n: u32) -> TriMesh {

@@ -41,6 +41,10 @@ pub struct GuideArgs {
     /// the mesh coarsens past them, so they no longer pin short edges; 0 keeps every line.
     #[arg(long, value_name = "L", default_value_t = Options::default().feature_min_length_rel_mu)]
     pub feature_min_length: f64,
+    /// Feature corners nearer each other than K current edge lengths are released but one
+    /// as the mesh coarsens past them (corners on a border stay); 0 keeps every corner.
+    #[arg(long, value_name = "K", default_value_t = Options::default().corner_cluster_rel_mu)]
+    pub corner_cluster: f64,
 }
 
 impl GuideArgs {
@@ -55,6 +59,10 @@ impl GuideArgs {
             bail!("--feature-min-length must be a non-negative number, got {}", self.feature_min_length);
         }
         opts.feature_min_length_rel_mu = self.feature_min_length;
+        if !(self.corner_cluster >= 0.0 && self.corner_cluster.is_finite()) {
+            bail!("--corner-cluster must be a non-negative number, got {}", self.corner_cluster);
+        }
+        opts.corner_cluster_rel_mu = self.corner_cluster;
         let mut guides = Guides::default();
         let raw = &loaded.input;
         if let Some(path) = &self.features {
