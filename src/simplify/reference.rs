@@ -179,7 +179,7 @@ impl Curves {
     /// the most live lines meet stays (the lowest index among equals); corners on a border
     /// never go. Returns whether any corner was released.
     pub fn release_clusters(&mut self, min_dist: f64) -> bool {
-        if !(min_dist > 0.0) {
+        if min_dist.is_nan() || min_dist <= 0.0 {
             return false;
         }
         let reasons = |c: usize| self.corner_why[c].iter().filter(|&&(l, _)| self.live(l)).count();
