@@ -209,15 +209,15 @@ impl OpSink for Tee<'_, '_> {
     }
 }
 
-/// The simplifier's log as the writer's pass reads it: between two operations only each
-/// vertex's last move counts (the pass looks at true positions when a level closes, at the
-/// next operation), so only those are kept.
+/// The simplifier's log as the second pass of the writer reads it: the operations, and
+/// between two of them which vertices moved (each once; the second pass takes the true
+/// positions at its checks from the first pass's survey).
 #[derive(Default)]
 struct Replay {
     /// Operations, each with the number of moves before it.
     ops: Vec<(usize, Record)>,
-    /// Moves `(vertex, to)`.
-    moves: Vec<(u32, glam::DVec3)>,
+    /// Moved vertices.
+    moves: Vec<u32>,
     /// Where in `moves` each vertex's last move since the last operation is, or `usize::MAX`.
     at: Vec<usize>,
     /// Start of the moves since the last operation.
@@ -232,12 +232,9 @@ impl OpSink for Replay {
                 if v >= self.at.len() {
                     self.at.resize(v + 1, usize::MAX);
                 }
-                match self.at[v] {
-                    i if i != usize::MAX && i >= self.since => self.moves[i].1 = m.to,
-                    _ => {
-                        self.at[v] = self.moves.len();
-                        self.moves.push((m.vertex, m.to));
-                    }
+                if self.at[v] == usize::MAX || self.at[v] < self.since {
+                    self.at[v] = self.moves.len();
+                    self.moves.push(m.vertex);
                 }
             }
             _ => {
@@ -249,12 +246,16 @@ impl OpSink for Replay {
 }
 
 impl Replay {
-    /// Sends the kept log to `sink`.
+    /// Sends the kept log to `sink` (moves without positions).
     fn send(&self, sink: &mut dyn OpSink) {
         let mut next = 0;
         let mut moves_to = |sink: &mut dyn OpSink, end: usize| {
-            for &(vertex, to) in &self.moves[next..end] {
-                sink.record(&Record::Move(crate::oplog::Move { vertex, from: to, to }));
+            for &vertex in &self.moves[next..end] {
+                sink.record(&Record::Move(crate::oplog::Move {
+                    vertex,
+                    from: glam::DVec3::ZERO,
+                    to: glam::DVec3::ZERO,
+                }));
             }
             next = end;
         };
@@ -318,14 +319,19 @@ pub fn bake_observed(
         let mut tee = Tee { a: &mut first, b: observer, replay: &mut replay };
         s.run(target, &mut tee, progress)
     };
+    drop(s);
     first.finish();
     if let Some(e) = first.error.take() {
         return Err(e);
     }
     let survey = first.survey.take().unwrap_or_default();
-    let normals = surface_normals(&survey, m0, reference)?;
-    let future = writer::Future::new(&survey, &normals, m0.vertex_count());
-    drop(survey);
+    let surface = reference_bvh(m0, reference)?;
+    let future = writer::Future::new(survey, m0.vertex_count(), |p, hint| {
+        let h = surface.closest_hinted(p, hint);
+        let [a, b, c] = surface.triangle(h.triangle);
+        ((b - a).cross(c - a).normalize_or_zero().as_vec3(), h.triangle)
+    });
+    drop(surface);
     let log_moves = first.stats.log_moves;
     drop(first);
     let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu).ahead_of(future);
@@ -341,35 +347,17 @@ pub fn bake_observed(
     Ok(baked)
 }
 
-/// The unit normal of the surface (`reference`, or `m0` split into triangles) nearest each
-/// surveyed position; the same for any number of threads.
-fn surface_normals(
-    survey: &[(u32, u32, glam::DVec3)],
-    m0: &QuadMesh,
-    reference: Option<&TriMesh>,
-) -> Result<Vec<glam::DVec3>, BakeError> {
-    use rayon::prelude::*;
-    let bvh = match reference {
+/// The surface the simplifier keeps to (`reference`, or `m0` split into triangles), for
+/// closest-point queries.
+fn reference_bvh(m0: &QuadMesh, reference: Option<&TriMesh>) -> Result<crate::surface::TriangleBvh, BakeError> {
+    match reference {
         Some(t) => crate::surface::TriangleBvh::new(t.positions(), &t.faces().collect::<Vec<_>>()),
         None => {
             let tris: Vec<[u32; 3]> = m0.faces().flat_map(|[a, b, c, d]| [[a, b, c], [a, c, d]]).collect();
             crate::surface::TriangleBvh::new(m0.positions(), &tris)
         }
     }
-    .map_err(|e| BakeError::Input(format!("reference surface: {e}")))?;
-    let bvh = &bvh;
-    Ok(survey
-        .par_chunks(4096)
-        .flat_map_iter(|chunk| {
-            let mut hint = 0;
-            chunk.iter().map(move |&(_, _, p)| {
-                let h = bvh.closest_hinted(p, hint);
-                hint = h.triangle;
-                let [a, b, c] = bvh.triangle(h.triangle);
-                (b - a).cross(c - a).normalize_or_zero()
-            })
-        })
-        .collect())
+    .map_err(|e| BakeError::Input(format!("reference surface: {e}")))
 }
 
 /// [`bake`] and write the file atomically to `path`.

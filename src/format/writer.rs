@@ -32,7 +32,7 @@ use super::error::BakeError;
 use super::quant::{coarse_step, Quant};
 use crate::mesh::QuadMesh;
 use crate::oplog::{OpSink, Record, RewriteKind};
-use glam::DVec3;
+use glam::{DVec3, Vec3};
 
 /// How the merged vertex of a collapse is placed in the view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -122,45 +122,83 @@ pub(crate) struct Pass {
     digest: u64,
     /// The digest of every level `(quads, digest)`, coarsening order.
     pub digests: Vec<(u32, u64)>,
-    /// First pass: every check `(vertex, level, true position)`, in order.
-    pub survey: Option<Vec<(u32, u32, DVec3)>>,
+    /// First pass: every check, in order.
+    pub survey: Option<Survey>,
     /// Second pass: each vertex's checks.
     future: Option<Future>,
 }
 
-/// Each vertex's checks of the first pass, `(level, true position)` in order (vertex `v`'s
-/// are `pts[off[v]..off[v + 1]]`), the surface normal at each, and how many of them the
-/// second pass has made.
+/// The first pass's checks, in order: vertex, level and true position of each.
+#[derive(Debug, Default)]
+pub(crate) struct Survey {
+    pub vertex: Vec<u32>,
+    pub level: Vec<u32>,
+    pub pos: Vec<DVec3>,
+}
+
+/// The first pass's checks as the second pass reads them: each check's level, true position,
+/// the surface normal there, and the next check of the same vertex; and each vertex's next
+/// check to be made.
 #[derive(Debug)]
 pub(crate) struct Future {
-    off: Vec<u32>,
-    pts: Vec<(u32, DVec3)>,
-    normals: Vec<DVec3>,
+    level: Vec<u32>,
+    pos: Vec<DVec3>,
+    normal: Vec<Vec3>,
+    next: Vec<u32>,
     cur: Vec<u32>,
 }
 
 impl Future {
-    /// Groups a first pass's survey, with the surface normal at each check, by vertex
-    /// (`vertices` in all).
-    pub fn new(survey: &[(u32, u32, DVec3)], normals: &[DVec3], vertices: usize) -> Future {
-        let mut off = vec![0u32; vertices + 1];
-        for &(v, _, _) in survey {
-            off[v as usize + 1] += 1;
+    /// Links a first pass's checks vertex by vertex (`vertices` in all), and finds the
+    /// surface normal at each with `normal_at(point, hint)`, which returns the normal and a
+    /// hint for the next point of the same vertex (vertices in parallel; the normals do not
+    /// depend on the hints, so the result is the same for any number of threads).
+    pub fn new(survey: Survey, vertices: usize, normal_at: impl Fn(DVec3, u32) -> (Vec3, u32) + Sync) -> Future {
+        use rayon::prelude::*;
+        let mut cur = vec![NO_CHECK; vertices];
+        let mut next = vec![NO_CHECK; survey.vertex.len()];
+        for (i, &v) in survey.vertex.iter().enumerate().rev() {
+            next[i] = cur[v as usize];
+            cur[v as usize] = i as u32;
         }
-        for v in 0..vertices {
-            off[v + 1] += off[v];
+        let mut normal = vec![Vec3::ZERO; next.len()];
+        let found: Vec<Vec<(u32, Vec3)>> = cur
+            .par_chunks(4096)
+            .map(|firsts| {
+                let mut out = Vec::new();
+                for &first in firsts {
+                    let (mut i, mut hint) = (first, 0);
+                    while i != NO_CHECK {
+                        let (m, h) = normal_at(survey.pos[i as usize], hint);
+                        out.push((i, m));
+                        hint = h;
+                        i = next[i as usize];
+                    }
+                }
+                out
+            })
+            .collect();
+        for (i, m) in found.into_iter().flatten() {
+            normal[i as usize] = m;
         }
-        let mut fill = off.clone();
-        let mut pts = vec![(0, DVec3::ZERO); survey.len()];
-        let mut nrm = vec![DVec3::ZERO; survey.len()];
-        for (&(v, n, p), &m) in survey.iter().zip(normals) {
-            pts[fill[v as usize] as usize] = (n, p);
-            nrm[fill[v as usize] as usize] = m;
-            fill[v as usize] += 1;
-        }
-        Future { off, pts, normals: nrm, cur: vec![0; vertices] }
+        Future { level: survey.level, pos: survey.pos, normal, next, cur }
+    }
+
+    /// `v`'s coming checks, the next one first: `(level, true position, normal)`.
+    fn coming(&self, v: u32) -> impl Iterator<Item = (u32, DVec3, DVec3)> + '_ {
+        let mut i = self.cur[v as usize];
+        std::iter::from_fn(move || {
+            let j = i as usize;
+            (i != NO_CHECK).then(|| {
+                i = self.next[j];
+                (self.level[j], self.pos[j], self.normal[j].as_dvec3())
+            })
+        })
     }
 }
+
+/// No further check.
+const NO_CHECK: u32 = u32::MAX;
 
 #[inline]
 fn mix(mut x: u64) -> u64 {
@@ -249,7 +287,7 @@ impl Pass {
 
     /// A first pass, which surveys its checks.
     pub fn surveying(mut self) -> Pass {
-        self.survey = Some(Vec::new());
+        self.survey = Some(Survey::default());
         self
     }
 
@@ -355,16 +393,29 @@ impl Pass {
         }
     }
 
-    /// A check of `v` at level `n` (its true position is final for the level): surveyed in
-    /// the first pass; in the second, the next of `v`'s surveyed checks is used up.
-    fn checkpoint(&mut self, v: u32, n: u32) {
+    /// Starts a check of `v` at level `n`. In the first pass its true position is final for
+    /// the level; the second pass reads it from the first's survey (its log keeps no
+    /// positions).
+    fn begin_check(&mut self, v: u32, n: u32) {
+        if let Some(f) = self.future.as_ref() {
+            let i = f.cur[v as usize] as usize;
+            debug_assert_eq!(f.level.get(i), Some(&n), "second pass out of step at {v}");
+            if let Some(&p) = f.pos.get(i) {
+                self.truep[v as usize] = p;
+            }
+        }
+    }
+
+    /// Ends a check of `v` at level `n`: surveyed in the first pass, used up in the second.
+    fn end_check(&mut self, v: u32, n: u32) {
         if let Some(sv) = self.survey.as_mut() {
-            sv.push((v, n, self.truep[v as usize]));
+            sv.vertex.push(v);
+            sv.level.push(n);
+            sv.pos.push(self.truep[v as usize]);
         }
         if let Some(f) = self.future.as_mut() {
-            let i = (f.off[v as usize] + f.cur[v as usize]) as usize;
-            debug_assert_eq!(f.pts.get(i), Some(&(n, self.truep[v as usize])), "second pass out of step at {v}");
-            f.cur[v as usize] += 1;
+            let i = f.cur[v as usize] as usize;
+            f.cur[v as usize] = f.next.get(i).copied().unwrap_or(NO_CHECK);
         }
     }
 
@@ -372,6 +423,7 @@ impl Pass {
     /// midpoint `mid` of the merged vertices or the kept vertex's old position `kf`), its
     /// position, and the coarse steps from it.
     fn place(&mut self, k: u32, n: u32, mid: [i32; 3], kf: [i32; 3], s: i64) -> (Base, [i32; 3], [i32; 3]) {
+        self.begin_check(k, n);
         let target = self.quant.quantize(self.truep[k as usize]);
         let d2 = |p: [i32; 3]| (0..3).map(|a| ((p[a] - target[a]) as f64).powi(2)).sum::<f64>();
         let nearest = if d2(mid) <= d2(kf) { (Base::Mid, mid) } else { (Base::Keep, kf) };
@@ -385,7 +437,7 @@ impl Pass {
             }
             _ => (nearest.0, nearest.1, self.steps_toward(nearest.1, target, s)),
         };
-        self.checkpoint(k, n);
+        self.end_check(k, n);
         choice
     }
 
@@ -393,6 +445,7 @@ impl Pass {
     /// `tolerance · mu(n)` from its true position, it moves by whole coarse steps. Returns
     /// the steps (zero if it stays).
     fn settle(&mut self, v: u32, n: u32, s: i64) -> [i32; 3] {
+        self.begin_check(v, n);
         let mut delta = [0; 3];
         if self.dist(v) > self.tol * self.mu(n) || self.off_surface(v) > NORMAL_TOLERANCE * self.tol * self.mu(n) {
             let p = self.view[v as usize];
@@ -405,18 +458,15 @@ impl Pass {
             }
         }
         self.note_dev(v, n);
-        self.checkpoint(v, n);
+        self.end_check(v, n);
         delta
     }
 
     /// Second pass: how far `v`'s view is from its true position along the surface normal
     /// (0 in the first pass).
     fn off_surface(&self, v: u32) -> f64 {
-        let Some(f) = self.future.as_ref() else { return 0.0 };
-        let i = (f.off[v as usize] + f.cur[v as usize]) as usize;
-        f.normals
-            .get(i)
-            .map_or(0.0, |&m| (self.quant.dequantize(self.view[v as usize]) - self.truep[v as usize]).dot(m).abs())
+        let Some((_, p, m)) = self.future.as_ref().and_then(|f| f.coming(v).next()) else { return 0.0 };
+        (self.quant.dequantize(self.view[v as usize]) - p).dot(m).abs()
     }
 
     fn note_dev(&mut self, v: u32, n: u32) {
@@ -433,10 +483,8 @@ impl Pass {
     /// cost)`, or `None` in the first pass or if no grid point is within tolerance of the
     /// current check.
     fn ahead(&self, v: u32, base: [i32; 3], s: i64) -> Option<([i32; 3], usize, f64)> {
-        let f = self.future.as_ref()?;
-        let (lo, hi) = (f.off[v as usize] + f.cur[v as usize], f.off[v as usize + 1]);
-        let pts = f.pts.get(lo as usize..hi as usize)?;
-        let &(n0, p0) = pts.first()?;
+        let mut coming = self.future.as_ref()?.coming(v);
+        let (n0, p0, m0) = coming.next()?;
         let rad = |n: u32| self.tol * self.mu(n);
         // the grid points within the current check's radius (rounding the box's corners to
         // the nearest step keeps every step inside it)
@@ -445,7 +493,6 @@ impl Pass {
             let b = self.quant.quantize(p0 + DVec3::splat(rad(n0)));
             (self.steps_toward(base, a, s), self.steps_toward(base, b, s))
         };
-        let nrm = &f.normals[lo as usize..hi as usize];
         // squared distance in radii, the part along the surface normal weighted more (a
         // grid point off the surface shows as distance from it; one along it only moves the
         // vertex within the surface)
@@ -463,8 +510,8 @@ impl Pass {
                         continue;
                     }
                     let q = self.quant.dequantize(g.map(|x| x as i32));
-                    if q.distance(p0) <= rad(n0) && (q - p0).dot(nrm[0]).abs() <= NORMAL_TOLERANCE * rad(n0) {
-                        cands.push((r, q, cost(q, p0, nrm[0], rad(n0))));
+                    if q.distance(p0) <= rad(n0) && (q - p0).dot(m0).abs() <= NORMAL_TOLERANCE * rad(n0) {
+                        cands.push((r, q, cost(q, p0, m0, rad(n0))));
                     }
                 }
             }
@@ -473,7 +520,7 @@ impl Pass {
             return None;
         }
         let mut covered = 1;
-        for (&(n, p), &m) in pts.iter().zip(nrm).skip(1).take(AHEAD) {
+        for (n, p, m) in coming.take(AHEAD) {
             let r = rad(n);
             let ok = |q: DVec3| q.distance(p) <= r && (q - p).dot(m).abs() <= NORMAL_TOLERANCE * r;
             if !cands.iter().any(|c| ok(c.1)) {
