@@ -9,7 +9,7 @@
 //! - at a level boundary: a vertex whose true position (after all smoothing of the level)
 //!   is farther than `tolerance · mu(n)` from its view moves by whole coarse steps.
 //!
-//! A bake runs two passes over the same log. The first ([`Pass::surveying`]) notes each
+//! A bake runs two passes over the same log. The first ([`Pass::surveying`]) only notes each
 //! *check*: a vertex, the level and the vertex's true position, at every boundary where the
 //! vertex moved (and for the merged vertex of each collapse). The second
 //! ([`Pass::ahead_of`]) knows each vertex's coming checks, and places each move and each
@@ -423,6 +423,11 @@ impl Pass {
     /// midpoint `mid` of the merged vertices or the kept vertex's old position `kf`), its
     /// position, and the coarse steps from it.
     fn place(&mut self, k: u32, n: u32, mid: [i32; 3], kf: [i32; 3], s: i64) -> (Base, [i32; 3], [i32; 3]) {
+        if self.survey.is_some() {
+            // the first pass only notes the check (its views are not kept)
+            self.end_check(k, n);
+            return (Base::Mid, mid, [0; 3]);
+        }
         self.begin_check(k, n);
         let target = self.quant.quantize(self.truep[k as usize]);
         let d2 = |p: [i32; 3]| (0..3).map(|a| ((p[a] - target[a]) as f64).powi(2)).sum::<f64>();
@@ -445,6 +450,10 @@ impl Pass {
     /// `tolerance · mu(n)` from its true position, it moves by whole coarse steps. Returns
     /// the steps (zero if it stays).
     fn settle(&mut self, v: u32, n: u32, s: i64) -> [i32; 3] {
+        if self.survey.is_some() {
+            self.end_check(v, n);
+            return [0; 3];
+        }
         self.begin_check(v, n);
         let mut delta = [0; 3];
         if self.dist(v) > self.tol * self.mu(n) || self.off_surface(v) > NORMAL_TOLERANCE * self.tol * self.mu(n) {
