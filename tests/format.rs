@@ -123,6 +123,23 @@ pub fn check_exact(name: &str, m0: &QuadMesh, baked: &Baked, log: &OpLog, tol: f
                 let d = q.dequantize(p).distance(stb.positions[vo[v] as usize]);
                 assert!(d <= bound, "{name} level {n}: vertex {v} is {:.3} mu away (bound {:.3})", d / mu, bound / mu);
             }
+            // no edge or diagonal shorter than 1 - 1.5 tol of the simplifier's, but for the
+            // grid: the writer moves the ends of such an element to the grid points nearest
+            // their true positions (each within half a coarse step per axis)
+            let ratio = 1.0 - 1.5 * tol;
+            let slack = 3f64.sqrt() * s + 2.0 * q.cell;
+            for quad in lod.quads() {
+                for (a, b) in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)].map(|(a, b)| (quad[a], quad[b])) {
+                    let at = |v: u32| q.dequantize(lod.positions_raw()[v as usize]);
+                    let truth = stb.positions[vo[a as usize] as usize].distance(stb.positions[vo[b as usize] as usize]);
+                    let view = at(a).distance(at(b));
+                    assert!(
+                        ratio <= 0.0 || view >= ratio * truth - slack,
+                        "{name} level {n}: {a}-{b} is {:.3} of the simplifier's length (tolerance {tol})",
+                        view / truth
+                    );
+                }
+            }
             snapshots.push((n, lod.quads().to_vec(), lod.positions_raw().to_vec()));
             compared += 1;
         }

@@ -24,6 +24,11 @@
 //! tolerance, and prefers grid points near the surface: coarse steps are large, and a grid
 //! point off the surface costs the level more distance than one along it.
 //!
+//! Offsets within tolerance can still point at each other across an edge: where an edge or
+//! diagonal at a checked vertex has shrunk by more than [`SHRINK_PER_TOLERANCE`] tolerances,
+//! its ends move to their true positions ([`Pass::keep_lengths`]; bunny at tolerance 0.2: the
+//! levels' smallest homeometry 0.49-0.53 -> 0.56-0.57, the file 0.7 % larger).
+//!
 //! So at every level each vertex of the view is within `tolerance · mu(n)` of the
 //! simplifier's position. Only vertices that moved since the last boundary are checked: the
 //! others kept their distance, and `mu(n)` only grows as the mesh coarsens.
@@ -126,6 +131,8 @@ pub(crate) struct Pass {
     pub survey: Option<Survey>,
     /// Second pass: each vertex's checks.
     future: Option<Future>,
+    /// Second pass: the live faces at each vertex.
+    vfaces: Vec<Vec<u32>>,
 }
 
 /// The first pass's checks, in order: vertex, level and true position of each.
@@ -227,6 +234,25 @@ const NORMAL_WEIGHT: f64 = 8.0;
 /// distance of its levels to the surface shrinks by 7 to 12 %.
 const NORMAL_TOLERANCE: f64 = 0.3;
 
+/// An edge or diagonal of a level shorter than `1 - SHRINK_PER_TOLERANCE · tolerance` of its
+/// true length (0.7 at the default tolerance 0.2; never at tolerance 2/3 and more) has its
+/// ends moved to their true positions (see [`Pass::keep_lengths`]). A larger tolerance asks
+/// for a smaller file, and lets elements shrink more.
+const SHRINK_PER_TOLERANCE: f64 = 1.5;
+
+/// Adds `delta` to the coarse steps of `v` in transition `t` (its merged vertex's offset, or
+/// its move).
+fn add_move(t: &mut Trans, v: u32, delta: [i32; 3]) {
+    if delta == [0; 3] {
+    } else if v == t.keep {
+        t.r.iter_mut().zip(delta).for_each(|(r, x)| *r += x);
+    } else if let Some(m) = t.moves.iter_mut().find(|m| m.0 == v) {
+        m.1.iter_mut().zip(delta).for_each(|(r, x)| *r += x);
+    } else {
+        t.moves.push((v, delta));
+    }
+}
+
 /// A move is placed for at most this many of its vertex's coming checks.
 const AHEAD: usize = 64;
 
@@ -281,6 +307,7 @@ impl Pass {
             digests: Vec::new(),
             survey: None,
             future: None,
+            vfaces: Vec::new(),
         }
         .with_digest()
     }
@@ -294,6 +321,12 @@ impl Pass {
     /// A second pass, which places each move for the coming checks of the first.
     pub fn ahead_of(mut self, f: Future) -> Pass {
         self.future = Some(f);
+        self.vfaces = vec![Vec::new(); self.view.len()];
+        for (g, q) in self.faces.iter().enumerate() {
+            for &c in q {
+                self.vfaces[c as usize].push(g as u32);
+            }
+        }
         self
     }
 
@@ -309,6 +342,14 @@ impl Pass {
     fn set_face(&mut self, f: u32, q: [u32; 4]) {
         let old = std::mem::replace(&mut self.faces[f as usize], q);
         self.digest = self.digest.wrapping_sub(face_hash(f, old)).wrapping_add(face_hash(f, q));
+        if !self.vfaces.is_empty() {
+            for &c in old.iter().filter(|c| !q.contains(c)) {
+                self.vfaces[c as usize].retain(|&g| g != f);
+            }
+            for &c in q.iter().filter(|c| !old.contains(c)) {
+                self.vfaces[c as usize].push(f);
+            }
+        }
     }
 
     /// Sets the view position of live vertex `v`.
@@ -379,10 +420,9 @@ impl Pass {
                 continue;
             }
             let delta = self.settle(v, n, s);
-            if delta != [0; 3] {
-                t.moves.push((v, delta));
-            }
+            add_move(&mut t, v, delta);
         }
+        self.keep_lengths(&dirty, n, s, &mut t);
         dirty.clear();
         self.dirty = dirty;
         self.trans.push(t);
@@ -476,6 +516,55 @@ impl Pass {
     fn off_surface(&self, v: u32) -> f64 {
         let Some((_, p, m)) = self.future.as_ref().and_then(|f| f.coming(v).next()) else { return 0.0 };
         (self.quant.dequantize(self.view[v as usize]) - p).dot(m).abs()
+    }
+
+    /// Second pass, after the checks of level `n` (`checked`, and the transition's merged
+    /// vertex): where an edge or a diagonal at a checked vertex is shorter in the view than
+    /// `1 - SHRINK_PER_TOLERANCE · tolerance` of its true length (the two ends' offsets,
+    /// each within tolerance, point at each other), its ends move to the grid points nearest
+    /// their true positions, the checked end first; the elements at a vertex moved so are
+    /// looked at too. Afterwards every element at a vertex that changed is long enough, or
+    /// both its ends are on the grid points nearest their true positions. Moves go into `t`.
+    fn keep_lengths(&mut self, checked: &[u32], n: u32, s: i64, t: &mut Trans) {
+        if self.vfaces.is_empty() {
+            return;
+        }
+        let ratio = 1.0 - SHRINK_PER_TOLERANCE * self.tol;
+        if ratio <= 0.0 {
+            return;
+        }
+        let k = t.keep;
+        let short = |p: &Pass, a: u32, b: u32| {
+            let lv = p.quant.dequantize(p.view[a as usize]).distance(p.quant.dequantize(p.view[b as usize]));
+            lv < ratio * p.truep[a as usize].distance(p.truep[b as usize])
+        };
+        // vertices whose elements are looked at: the checked ones, then those moved here
+        let mut work: Vec<u32> = checked.iter().copied().chain(std::iter::once(k)).collect();
+        let mut i = 0;
+        while let Some(&v) = work.get(i) {
+            i += 1;
+            if !self.vert_alive[v as usize] {
+                continue;
+            }
+            for f in 0..self.vfaces[v as usize].len() {
+                let q = self.faces[self.vfaces[v as usize][f] as usize];
+                let Some(j) = q.iter().position(|&c| c == v) else { continue };
+                for u in [q[(j + 1) % 4], q[(j + 2) % 4], q[(j + 3) % 4]] {
+                    for x in [v, u] {
+                        if short(self, v, u) {
+                            let p = self.view[x as usize];
+                            let delta = self.steps_toward(p, self.quant.quantize(self.truep[x as usize]), s);
+                            if delta != [0; 3] {
+                                self.set_view(x, std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32));
+                                self.note_dev(x, n);
+                                add_move(t, x, delta);
+                                work.push(x);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     fn note_dev(&mut self, v: u32, n: u32) {
@@ -596,15 +685,9 @@ impl Pass {
                 continue;
             }
             let delta = self.settle(v, n, s);
-            if delta == [0; 3] {
-            } else if v == last.keep {
-                last.r.iter_mut().zip(delta).for_each(|(r, x)| *r += x);
-            } else if let Some(m) = last.moves.iter_mut().find(|m| m.0 == v) {
-                m.1.iter_mut().zip(delta).for_each(|(r, x)| *r += x);
-            } else {
-                last.moves.push((v, delta));
-            }
+            add_move(&mut last, v, delta);
         }
+        self.keep_lengths(&dirty, n, s, &mut last);
         last.moves.retain(|m| m.1 != [0; 3]);
         self.trans.push(last);
         self.push_digest();
@@ -680,6 +763,11 @@ impl OpSink for Pass {
                 }
                 self.face_alive[f] = false;
                 self.digest = self.digest.wrapping_sub(face_hash(c.face, c.corners));
+                if !self.vfaces.is_empty() {
+                    for &x in &c.corners {
+                        self.vfaces[x as usize].retain(|&g| g != c.face);
+                    }
+                }
                 let renamed = c.renamed.iter().map(|&g| (g, self.faces[g as usize])).collect();
                 for &g in &c.renamed {
                     let mut q = self.faces[g as usize];
