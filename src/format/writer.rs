@@ -25,8 +25,8 @@
 //! point off the surface costs the level more distance than one along it.
 //!
 //! Offsets within tolerance can still point at each other across an edge: where an edge or
-//! diagonal at a checked vertex has shrunk by more than [`SHRINK_PER_TOLERANCE`] tolerances,
-//! its ends move to their true positions ([`Pass::keep_lengths`]; bunny at tolerance 0.2: the
+//! diagonal at a checked vertex has lost more than [`SHRINK_PER_TOLERANCE`]` · tolerance` of
+//! its length, its ends move to their true positions ([`Pass::keep_lengths`]; bunny at tolerance 0.2: the
 //! levels' smallest homeometry 0.49-0.53 -> 0.56-0.57, the file 0.7 % larger).
 //!
 //! So at every level each vertex of the view is within `tolerance · mu(n)` of the
