@@ -205,7 +205,7 @@ pub(crate) struct LevelMesh {
 
 /// Adds `n` coarse steps `s` to `p`.
 #[inline]
-fn add_steps(p: [i32; 3], n: [i32; 3], s: i64) -> [i64; 3] {
+pub(super) fn add_steps(p: [i32; 3], n: [i32; 3], s: i64) -> [i64; 3] {
     [p[0] as i64 + n[0] as i64 * s, p[1] as i64 + n[1] as i64 * s, p[2] as i64 + n[2] as i64 * s]
 }
 

@@ -347,8 +347,10 @@ pub fn bake_observed(
     Ok(baked)
 }
 
-/// The surface the simplifier keeps to (`reference`, or `m0` split into triangles), for
-/// closest-point queries.
+/// A closest-point index over `reference`, or over `m0` with each quad split on one
+/// diagonal (for quad input the simplifier itself keeps to a split around each quad's
+/// centroid; the two agree where quads are planar), for the surface normals of the writer's
+/// second pass.
 fn reference_bvh(m0: &QuadMesh, reference: Option<&TriMesh>) -> Result<crate::surface::TriangleBvh, BakeError> {
     match reference {
         Some(t) => crate::surface::TriangleBvh::new(t.positions(), &t.faces().collect::<Vec<_>>()),

@@ -34,6 +34,7 @@
 //! others kept their distance, and `mu(n)` only grows as the mesh coarsens.
 
 use super::error::BakeError;
+use super::mesh::add_steps;
 use super::quant::{coarse_step, Quant};
 use crate::mesh::QuadMesh;
 use crate::oplog::{OpSink, Record, RewriteKind};
@@ -253,6 +254,12 @@ fn add_move(t: &mut Trans, v: u32, delta: [i32; 3]) {
     }
 }
 
+/// Whether `q` is within tolerance `r` of the true position `p` with surface normal `m`:
+/// within `r`, and within [`NORMAL_TOLERANCE`]` · r` along the normal.
+fn within(q: DVec3, p: DVec3, m: DVec3, r: f64) -> bool {
+    q.distance(p) <= r && (q - p).dot(m).abs() <= NORMAL_TOLERANCE * r
+}
+
 /// A move is placed for at most this many of its vertex's coming checks.
 const AHEAD: usize = 64;
 
@@ -352,6 +359,12 @@ impl Pass {
         }
     }
 
+    /// Moves the view of live vertex `v` by `delta` coarse steps `s` (the caller keeps it on
+    /// the grid).
+    fn step_view(&mut self, v: u32, delta: [i32; 3], s: i64) {
+        self.set_view(v, add_steps(self.view[v as usize], delta, s).map(|x| x as i32));
+    }
+
     /// Sets the view position of live vertex `v`.
     fn set_view(&mut self, v: u32, p: [i32; 3]) {
         let old = std::mem::replace(&mut self.view[v as usize], p);
@@ -410,7 +423,7 @@ impl Pass {
         let (base, bp, r) = self.place(k, n, mid, kf, s);
         t.base = base;
         t.r = r;
-        self.set_view(k, std::array::from_fn(|a| (bp[a] as i64 + t.r[a] as i64 * s) as i32));
+        self.set_view(k, add_steps(bp, t.r, s).map(|x| x as i32));
         self.note_dev(k, n);
         let mut dirty = std::mem::take(&mut self.dirty);
         dirty.sort_unstable();
@@ -496,14 +509,15 @@ impl Pass {
         }
         self.begin_check(v, n);
         let mut delta = [0; 3];
-        if self.dist(v) > self.tol * self.mu(n) || self.off_surface(v) > NORMAL_TOLERANCE * self.tol * self.mu(n) {
+        let q = self.quant.dequantize(self.view[v as usize]);
+        if !within(q, self.truep[v as usize], self.normal_now(v), self.tol * self.mu(n)) {
             let p = self.view[v as usize];
             delta = match self.ahead(v, p, s) {
                 Some((r, _, _)) => r,
                 None => self.steps_toward(p, self.quant.quantize(self.truep[v as usize]), s),
             };
             if delta != [0; 3] {
-                self.set_view(v, std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32));
+                self.step_view(v, delta, s);
             }
         }
         self.note_dev(v, n);
@@ -511,11 +525,9 @@ impl Pass {
         delta
     }
 
-    /// Second pass: how far `v`'s view is from its true position along the surface normal
-    /// (0 in the first pass).
-    fn off_surface(&self, v: u32) -> f64 {
-        let Some((_, p, m)) = self.future.as_ref().and_then(|f| f.coming(v).next()) else { return 0.0 };
-        (self.quant.dequantize(self.view[v as usize]) - p).dot(m).abs()
+    /// Second pass: the surface normal at `v`'s current check (zero in the first pass).
+    fn normal_now(&self, v: u32) -> DVec3 {
+        self.future.as_ref().and_then(|f| f.coming(v).next()).map_or(DVec3::ZERO, |(_, _, m)| m)
     }
 
     /// Second pass, after the checks of level `n` (`checked`, and the transition's merged
@@ -555,7 +567,7 @@ impl Pass {
                             let p = self.view[x as usize];
                             let delta = self.steps_toward(p, self.quant.quantize(self.truep[x as usize]), s);
                             if delta != [0; 3] {
-                                self.set_view(x, std::array::from_fn(|a| (p[a] as i64 + delta[a] as i64 * s) as i32));
+                                self.step_view(x, delta, s);
                                 self.note_dev(x, n);
                                 add_move(t, x, delta);
                                 work.push(x);
@@ -603,12 +615,12 @@ impl Pass {
             for ry in lo_r[1]..=hi_r[1] {
                 for rz in lo_r[2]..=hi_r[2] {
                     let r = [rx, ry, rz];
-                    let g: [i64; 3] = std::array::from_fn(|a| base[a] as i64 + r[a] as i64 * s);
+                    let g = add_steps(base, r, s);
                     if g.iter().any(|&x| x < 0 || x > self.quant.max()) {
                         continue;
                     }
                     let q = self.quant.dequantize(g.map(|x| x as i32));
-                    if q.distance(p0) <= rad(n0) && (q - p0).dot(m0).abs() <= NORMAL_TOLERANCE * rad(n0) {
+                    if within(q, p0, m0, rad(n0)) {
                         cands.push((r, q, cost(q, p0, m0, rad(n0))));
                     }
                 }
@@ -620,13 +632,12 @@ impl Pass {
         let mut covered = 1;
         for (n, p, m) in coming.take(AHEAD) {
             let r = rad(n);
-            let ok = |q: DVec3| q.distance(p) <= r && (q - p).dot(m).abs() <= NORMAL_TOLERANCE * r;
-            if !cands.iter().any(|c| ok(c.1)) {
+            if !cands.iter().any(|c| within(c.1, p, m, r)) {
                 break;
             }
             cands.retain_mut(|c| {
                 c.2 += cost(c.1, p, m, r);
-                ok(c.1)
+                within(c.1, p, m, r)
             });
             covered += 1;
         }

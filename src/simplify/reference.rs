@@ -511,21 +511,24 @@ impl ReferenceSurface {
 mod tests {
     use super::*;
 
+    /// An open polyline through `pts`.
+    fn line(pts: &[[f64; 3]], source: FeatureSource) -> FeatureLine {
+        FeatureLine { points: pts.iter().map(|&p| DVec3::from_array(p)).collect(), closed: false, source }
+    }
+
+    /// Whether the corner at `p` is alive (`None`: no corner there).
+    fn alive(c: &Curves, p: [f64; 3]) -> Option<bool> {
+        c.corner_index_near(DVec3::from_array(p), 1e-9).map(|i| c.corner_alive(i))
+    }
+
     #[test]
     fn retiring_a_line_releases_only_the_corners_it_alone_made() {
-        let line = |pts: &[[f64; 3]], source| FeatureLine {
-            points: pts.iter().map(|&p| DVec3::from_array(p)).collect(),
-            closed: false,
-            source,
-        };
         // a long crease with a right-angle turn, a short spur meeting it at its middle, and a
         // border the spur ends on
         let long = line(&[[0.0, 0.0, 0.0], [4.0, 0.0, 0.0], [4.0, 4.0, 0.0]], FeatureSource::Crease);
         let spur = line(&[[2.0, 0.0, 0.0], [2.0, 1.0, 0.0]], FeatureSource::Crease);
         let border = line(&[[0.0, 1.0, 0.0], [2.0, 1.0, 0.0], [3.0, 1.0, 0.0]], FeatureSource::Border);
         let mut c = Curves::new(&[long, spur, border], 50.0);
-        let alive =
-            |c: &Curves, p: [f64; 3]| c.corner_index_near(DVec3::from_array(p), 1e-9).map(|i| c.corner_alive(i));
         assert_eq!(alive(&c, [2.0, 0.0, 0.0]), Some(true)); // spur meets the long line
         assert_eq!(alive(&c, [2.0, 1.0, 0.0]), Some(true)); // spur meets the border
         assert_eq!(alive(&c, [1.0, 0.0, 0.0]), None);
@@ -547,11 +550,6 @@ mod tests {
 
     #[test]
     fn corners_in_a_cluster_are_released_but_the_busiest() {
-        let line = |pts: &[[f64; 3]], source| FeatureLine {
-            points: pts.iter().map(|&p| DVec3::from_array(p)).collect(),
-            closed: false,
-            source,
-        };
         // three creases meeting at the origin; creases ending 0.3 and 0.7 from it; a border
         // ending 0.5 from it
         let a = line(&[[0.0, 0.0, 0.0], [5.0, 0.0, 0.0]], FeatureSource::Crease);
@@ -561,8 +559,6 @@ mod tests {
         let e = line(&[[0.7, 0.0, 0.0], [0.7, 5.0, 0.0]], FeatureSource::Crease);
         let f = line(&[[0.0, -0.5, 0.0], [0.0, -5.0, 0.0]], FeatureSource::Border);
         let mut c = Curves::new(&[a, b, c3, d, e, f], 50.0);
-        let alive =
-            |c: &Curves, p: [f64; 3]| c.corner_index_near(DVec3::from_array(p), 1e-9).map(|i| c.corner_alive(i));
         let pts = [[0.0, 0.0, 0.0], [0.3, 0.0, 0.0], [0.7, 0.0, 0.0], [0.0, -0.5, 0.0]];
         assert_eq!(pts.map(|p| alive(&c, p)), [Some(true); 4]);
         assert!(!c.release_clusters(0.0)); // 0 keeps every corner
