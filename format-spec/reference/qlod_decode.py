@@ -144,8 +144,9 @@ def half(a):
 class File:
     def __init__(self, b):
         # §5
-        if b[:4] != b"QLOD" or struct.unpack_from("<H", b, 4)[0] != 1:
-            raise Bad("not a version 1 qlod file")
+        self.major = struct.unpack_from("<H", b, 4)[0]
+        if b[:4] != b"QLOD" or self.major not in (1, 2):
+            raise Bad("not a version 1 or 2 qlod file")
         hl = u32(b, 8)
         if u32(b, 80) != crc32(b[:80]) or u32(b, 12) != 0:
             raise Bad("header")
@@ -181,7 +182,10 @@ class File:
             z = secs[4][off : off + clen]
             if crc32(z) != crc:
                 raise Bad("chunk crc")
-            recs, v, f = parse_chunk(unzstd(z, dlen), v, f)
+            if self.major == 1:
+                recs, v, f = parse_chunk(unzstd(z, dlen), v, f)
+            else:
+                recs, v, f = parse_chunk_v2(streams_of(z, dlen), v, f)
             if len(recs) != records or (v, f) != (vend, qend):
                 raise Bad("chunk counts")
             # group into transitions: a move batch or a split that does not follow a move
@@ -258,6 +262,109 @@ def parse_chunk(b, v, f):
         else:
             out.append(("erot", r.id(f), (op >> 2) & 3, (op >> 4) & 1))
     return out, v, f
+
+
+STREAMS = 14  # §8.7, in this order:
+OPS, FLAGS, ID_LO, ID_HI, SEL, COARSE, RES_LO, RES_HI, DANGLING, COUNTS, NEAR_GAPS, FAR_GAPS, NEAR_D, FAR_D = range(STREAMS)
+
+
+def streams_of(z, dlen):
+    """§10, version 2: the stream table, then each stream (a zstd frame, or stored)."""
+    r = Reader(z)
+    lens = [(r.varint(), r.varint()) for _ in range(STREAMS)]
+    if sum(n for n, _ in lens) != dlen:
+        raise Bad("stream lengths")
+    out, at = [], r.at
+    for n, zl in lens:
+        if zl > n:
+            raise Bad("stream frame longer than its stream")
+        part = z[at : at + zl]
+        out.append(Reader(part if zl == n else unzstd(part, n)))
+        at += zl
+    if at != len(z):
+        raise Bad("chunk length")
+    return out
+
+
+def parse_chunk_v2(s, v, f):
+    """§8.7: the records of one version 2 chunk, from its streams, as parse_chunk's."""
+    out = []
+
+    def id_(count):
+        w = 1 if count <= 1 << 8 else 2 if count <= 1 << 16 else 3 if count <= 1 << 24 else 4
+        x = s[ID_LO].u8() | int.from_bytes(bytes(s[ID_HI].u8() for _ in range(w - 1)), "little") << 8
+        if x >= count:
+            raise Bad("id %d >= %d" % (x, count))
+        return x
+
+    while s[OPS].left():
+        op = s[OPS].u8()
+        kind = op & 3
+        if kind == 0:
+            n, m = s[COUNTS].varint(), s[COUNTS].varint()
+            if not 1 <= n <= v or m > n:
+                raise Bad("move counts")
+            moves, prev = [], -1
+            for _ in range(m):
+                prev = prev + 1 + s[NEAR_GAPS].varint()
+                if prev >= 256:
+                    raise Bad("near index")
+                moves.append((("near", prev), [s[NEAR_D].svarint() for _ in range(3)]))
+            prev = -1
+            for _ in range(n - m):
+                prev = prev + 1 + s[FAR_GAPS].varint()
+                if prev >= v:
+                    raise Bad("move id")
+                moves.append((("far", prev), [s[FAR_D].svarint() for _ in range(3)]))
+            out.append(("moves", moves))
+        elif kind == 1:
+            mode, form = (op >> 2) & 3, (op >> 4) & 3
+            flags = s[FLAGS].u8()
+            k = id_(v)
+            sel = s[SEL].varint() if form != 3 else 0
+            rr = [s[COARSE].svarint() for _ in range(3)]
+            e = []
+            for _ in range(3):
+                u = s[RES_LO].u8() | s[RES_HI].varint() << 8
+                e.append((u >> 1) ^ -(u & 1))
+            dangling = form in (1, 2) and not op & 0x80
+            g = [s[DANGLING].svarint() for _ in range(3)] if dangling else None
+            out.append(("split", dict(k=k, mode=mode, form=form, rotate=bool(op & 0x40), side=bool(op & 0x80),
+                                      rot=flags & 3, parity=(flags >> 2) & 7, sel=sel, r=rr, e=e, g=g)))
+            v += 2 if dangling else 1
+            f += 1
+        elif kind == 2:
+            out.append(("vrot", id_(v)))
+        else:
+            out.append(("erot", id_(f), (op >> 2) & 3, (op >> 4) & 1))
+    if any(x.left() for x in s):
+        raise Bad("stream bytes left over")
+    return out, v, f
+
+
+def near(m, k):
+    """§8.2: the vertices near k that a version 2 move batch names by index."""
+    out, seen = [], {k}
+
+    def ring(u, budget):
+        for c in m.corners_of(u):
+            if budget == 0:
+                break
+            budget -= 1
+            for j in (1, 2, 3):
+                w = m.C[step(c, j)]
+                if w not in seen and len(out) < 256:
+                    seen.add(w)
+                    out.append(w)
+        return budget
+
+    ring(k, -1)
+    budget = 1024
+    for u in out[: len(out)]:
+        if len(out) >= 256 or budget == 0:
+            break
+        budget = ring(u, budget)
+    return out
 
 
 def rotate_vertex(m, v, refine):
@@ -392,11 +499,24 @@ def collapse(m, sp, s):
     m.pos[k] = add(B, scale(sp["r"], s))
 
 
-def apply(m, rec, s, refine):
+def apply(m, rec, s, refine, k=None):
     kind = rec[0]
     if kind == "moves":
         sign = 1 if refine else -1
+        ns = near(m, k) if any(isinstance(v, tuple) and v[0] == "near" for v, _ in rec[1]) else []
+        ids = []
         for v, d in rec[1]:
+            if isinstance(v, tuple):
+                if v[0] == "near":
+                    if v[1] >= len(ns):
+                        raise Bad("no such near vertex")
+                    v = ns[v[1]]
+                else:
+                    v = v[1]
+            ids.append(v)
+        if len(set(ids)) != len(ids):
+            raise Bad("a vertex moves twice")
+        for v, (_, d) in zip(ids, rec[1]):
             m.pos[v] = m.on_grid(add(m.p(v), scale(d, sign * s)))
     elif kind == "split":
         (split if refine else collapse)(m, rec[1], s)
@@ -412,6 +532,11 @@ def apply(m, rec, s, refine):
             rotate_edge(m, face, (corner + 3) % 4, False)
 
 
+def split_k(tr):
+    """The vertex of a transition's split (§8.1: a move batch is followed by it)."""
+    return next(r[1]["k"] for r in tr if r[0] == "split")
+
+
 class Level:
     """A mesh at one level, moved by refining or coarsening (§9)."""
 
@@ -421,14 +546,16 @@ class Level:
     def set(self, n):
         while self.n < n:
             s = self.f.s(self.n)
-            for r in self.f.transitions[self.n - self.f.qb]:
-                apply(self.m, r, s, True)
+            tr = self.f.transitions[self.n - self.f.qb]
+            for r in tr:
+                apply(self.m, r, s, True, split_k(tr))
             self.n += 1
         while self.n > n:
             self.n -= 1
             s = self.f.s(self.n)
-            for r in reversed(self.f.transitions[self.n - self.f.qb]):
-                apply(self.m, r, s, False)
+            tr = self.f.transitions[self.n - self.f.qb]
+            for r in reversed(tr):
+                apply(self.m, r, s, False, split_k(tr))
 
     def raw(self):
         m = self.m
@@ -445,9 +572,11 @@ class Level:
 
 
 def check_vectors():
-    names = sorted(p.stem for p in VECTORS.glob("*.qlod"))
-    for name in names:
-        f = File((VECTORS / (name + ".qlod")).read_bytes())
+    # version 2 vectors, and the version 1 files of vectors/v1/ (same levels, same expectations)
+    files = sorted(VECTORS.glob("*.qlod")) + sorted((VECTORS / "v1").glob("*.qlod"))
+    for path in files:
+        name = path.stem
+        f = File(path.read_bytes())
         counts = sorted(int(p.name.split(".")[1][1:]) for p in VECTORS.glob(name + ".q*.raw.txt"))
         refine = Level(f)
         for n in counts:
@@ -465,7 +594,7 @@ def check_vectors():
             coarsen.set(n)
             want = (VECTORS / ("%s.q%d.raw.txt" % (name, n))).read_text()
             assert coarsen.raw() == want, "%s at %d quads (coarsened) differs" % (name, n)
-        print("%s: %d transitions, levels %s decoded both ways: ok" % (name, len(f.transitions), counts))
+        print("%s (version %d): %d transitions, levels %s decoded both ways: ok" % (name, f.major, len(f.transitions), counts))
 
 
 if __name__ == "__main__":

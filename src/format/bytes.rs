@@ -67,12 +67,6 @@ pub(crate) const fn id_width(count: u32) -> usize {
     }
 }
 
-/// Appends `id` in `width` little-endian bytes.
-#[inline]
-pub(crate) fn put_id(out: &mut Vec<u8>, id: u32, width: usize) {
-    out.extend_from_slice(&id.to_le_bytes()[..width]);
-}
-
 /// A cursor over untrusted bytes; `base` is the file offset of `data[0]` (for errors).
 #[derive(Debug, Clone)]
 pub(crate) struct Cursor<'a> {

@@ -10,7 +10,8 @@ use super::error::BakeError;
 use super::header::*;
 use super::mesh::{LevelMesh, NONE};
 use super::quant::coarse_step;
-use super::records::{encode, Form, Move, PosMode, Record, Spin, Split};
+use super::records::{Form, Move, PosMode, Record, Spin, Split};
+use super::streams::Streams;
 use super::writer::{Base, Pass};
 use super::{BakeOptions, BakeReport, Baked, RecordBytes};
 use crate::mesh::QuadMesh;
@@ -37,7 +38,7 @@ fn bincode_len(r: &Record, moves: &[Move]) -> usize {
     let b = |v: u64| bincode_varint_len(v);
     let s3 = |a: [i32; 3]| a.iter().map(|&x| b(zigzag(x as i64))).sum::<usize>();
     match *r {
-        Record::Moves { start, len } => {
+        Record::Moves { start, len, .. } => {
             let mut prev: i64 = -1;
             1 + b(len as u64)
                 + moves[start as usize..(start + len) as usize]
@@ -73,7 +74,7 @@ fn describe(mesh: &LevelMesh, forig: &[u32], t: &super::writer::Trans, sp: &Spli
 struct Chunker {
     level: i32,
     target: u32,
-    buf: Vec<u8>,
+    buf: Streams,
     records: u32,
     chunks: Vec<u8>,
     index: Vec<ChunkEntry>,
@@ -89,11 +90,12 @@ impl Chunker {
         if self.records == 0 {
             return Ok(());
         }
-        let z = zstd::bulk::compress(&self.buf, self.level)?;
+        let raw = self.buf.raw_len() as u32;
+        let z = self.buf.take_chunk(self.level)?;
         self.index.push(ChunkEntry {
             offset: self.chunks.len() as u64,
             compressed_len: z.len() as u32,
-            decompressed_len: self.buf.len() as u32,
+            decompressed_len: raw,
             records: self.records,
             quads_end,
             vertices_end,
@@ -101,7 +103,6 @@ impl Chunker {
             crc: crc32(&z),
         });
         self.chunks.extend_from_slice(&z);
-        self.buf.clear();
         self.records = 0;
         Ok(())
     }
@@ -146,7 +147,7 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
     let mut ch = Chunker {
         level: opts.zstd_level,
         target: opts.chunk_records.max(1),
-        buf: Vec::new(),
+        buf: Streams::default(),
         records: 0,
         chunks: Vec::new(),
         index: Vec::new(),
@@ -154,32 +155,34 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
     };
     let mut bytes = RecordBytes::default();
     let mut moves: Vec<Move> = Vec::new();
-    let emit = |ch: &mut Chunker, bytes: &mut RecordBytes, r: &Record, moves: &[Move], mesh: &LevelMesh| {
-        let before = ch.buf.len();
-        encode(&mut ch.buf, r, moves, mesh.vertex_count(), mesh.face_count());
-        let n = (ch.buf.len() - before) as u64;
-        bytes.bincode += bincode_len(r, moves) as u64;
-        match r {
-            Record::Moves { len, .. } => {
-                bytes.moves += n;
-                bytes.move_batches += 1;
-                bytes.move_count += *len as u64;
+    let mut near = Vec::new();
+    let emit =
+        |ch: &mut Chunker, bytes: &mut RecordBytes, r: &Record, moves: &[Move], near: &[u32], mesh: &LevelMesh| {
+            let before = ch.buf.raw_len();
+            ch.buf.encode(r, moves, near, mesh.vertex_count(), mesh.face_count());
+            let n = (ch.buf.raw_len() - before) as u64;
+            bytes.bincode += bincode_len(r, moves) as u64;
+            match r {
+                Record::Moves { len, .. } => {
+                    bytes.moves += n;
+                    bytes.move_batches += 1;
+                    bytes.move_count += *len as u64;
+                }
+                Record::Split(_) => {
+                    bytes.splits += n;
+                    bytes.split_count += 1;
+                }
+                Record::VertexRotation { .. } => {
+                    bytes.vertex_rotations += n;
+                    bytes.vertex_rotation_count += 1;
+                }
+                Record::EdgeRotation { .. } => {
+                    bytes.edge_rotations += n;
+                    bytes.edge_rotation_count += 1;
+                }
             }
-            Record::Split(_) => {
-                bytes.splits += n;
-                bytes.split_count += 1;
-            }
-            Record::VertexRotation { .. } => {
-                bytes.vertex_rotations += n;
-                bytes.vertex_rotation_count += 1;
-            }
-            Record::EdgeRotation { .. } => {
-                bytes.edge_rotations += n;
-                bytes.edge_rotation_count += 1;
-            }
-        }
-        ch.records += 1;
-    };
+            ch.records += 1;
+        };
 
     for t in pass.trans.iter().rev() {
         let n = mesh.face_count();
@@ -195,8 +198,14 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
         }
         moves.sort_unstable_by_key(|m| m.v);
         if !moves.is_empty() {
-            let r = Record::Moves { start: 0, len: moves.len() as u32 };
-            emit(&mut ch, &mut bytes, &r, &moves, &mesh);
+            let k = vmap[t.keep as usize];
+            if k == NONE {
+                return Err(internal(n, "keep not in the level".into()));
+            }
+            let r = Record::Moves { start: 0, len: moves.len() as u32, k };
+            mesh.sync_lists();
+            mesh.near(k, usize::MAX, &mut near);
+            emit(&mut ch, &mut bytes, &r, &moves, &near, &mesh);
             mesh.refine(&r, &moves, s, false).map_err(|e| internal(n, format!("moves: {e}")))?;
         }
         // 2. the split
@@ -328,7 +337,7 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
         fmap[t.face as usize] = mesh.face_count();
         forig.push(t.face);
         let r = Record::Split(sp);
-        emit(&mut ch, &mut bytes, &r, &[], &mesh);
+        emit(&mut ch, &mut bytes, &r, &[], &[], &mesh);
         if let Err(e) = mesh.refine(&r, &[], s, true) {
             let fan: Vec<_> =
                 (0..mesh.face_count()).filter(|&f| mesh.face(f).contains(&k)).map(|f| (f, mesh.face(f))).collect();
@@ -399,7 +408,7 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
                     )
                 })?
             };
-            emit(&mut ch, &mut bytes, &r, &[], &mesh);
+            emit(&mut ch, &mut bytes, &r, &[], &[], &mesh);
             mesh.refine(&r, &[], s, true).map_err(|e| internal(n + 1, format!("rotation: {e}")))?;
             for &(f, before, _) in &rot.faces {
                 if mesh.face(fmap[f as usize]) != before.map(|v| vmap[v as usize]) {
@@ -425,6 +434,7 @@ pub(crate) fn encode_pass(pass: &Pass, m0: &QuadMesh, opts: &BakeOptions) -> Res
     }
     let base_z = zstd::bulk::compress(&base_raw, opts.zstd_level)?;
     let header = Header {
+        version_major: VERSION_MAJOR,
         version_minor: VERSION_MINOR,
         quant: pass.quant,
         quads_base: base_faces.len() as u32,

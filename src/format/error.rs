@@ -22,13 +22,13 @@ pub enum DecodeErrorKind {
         found: [u8; 4],
     },
     /// The major version is not one this reader knows.
-    #[error("format version {major}.{minor} is not supported (this reader reads {supported}.x)")]
+    #[error("format version {major}.{minor} is not supported (this reader reads 1.x to {supported}.x)")]
     UnsupportedVersion {
         /// Major version in the file.
         major: u16,
         /// Minor version in the file.
         minor: u16,
-        /// The major version this reader reads.
+        /// The newest major version this reader reads.
         supported: u16,
     },
     /// The data ends before a field.
@@ -240,6 +240,23 @@ pub enum RecordFault {
         valence: u32,
         /// The limit.
         limit: u32,
+    },
+    /// A move batch names a vertex near its split by an index past the vertices there
+    /// (spec §8.2).
+    #[error("move batch: no vertex {index} near vertex {vertex} (it has {count})")]
+    NoSuchNear {
+        /// The split's vertex.
+        vertex: u32,
+        /// The index.
+        index: u32,
+        /// Vertices near it.
+        count: u32,
+    },
+    /// A move batch names a vertex twice.
+    #[error("move batch: vertex {vertex} moves twice")]
+    RepeatedMove {
+        /// The vertex.
+        vertex: u32,
     },
     /// The chunk's records do not end at the quad or vertex count its index entry declares,
     /// or a transition does not start with a move batch or a split.

@@ -7,8 +7,11 @@ use super::quant::Quant;
 
 /// The first four bytes of every `.qlod` file.
 pub const MAGIC: [u8; 4] = *b"QLOD";
-/// The format's major version (readers reject others).
-pub const VERSION_MAJOR: u16 = 1;
+/// The format's major version this crate writes; it reads this one and version 1 (whose
+/// chunks hold their records' bytes one after the other, spec §10).
+pub const VERSION_MAJOR: u16 = 2;
+/// The oldest major version this crate reads.
+pub const VERSION_MAJOR_OLDEST: u16 = 1;
 /// The minor version this crate writes.
 pub const VERSION_MINOR: u16 = 0;
 /// Header bytes in version 1.0 (a later minor version may append fields; readers skip them).
@@ -97,6 +100,8 @@ impl Default for DecodeLimits {
 /// The fixed header (spec §5).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Header {
+    /// Major version of the file (1 or 2).
+    pub version_major: u16,
     /// Minor version of the file.
     pub version_minor: u16,
     /// Quantization grid.
@@ -122,7 +127,7 @@ impl Header {
     pub fn to_bytes(&self) -> Vec<u8> {
         let mut b = Vec::with_capacity(HEADER_LEN as usize);
         b.extend_from_slice(&MAGIC);
-        b.extend_from_slice(&VERSION_MAJOR.to_le_bytes());
+        b.extend_from_slice(&self.version_major.to_le_bytes());
         b.extend_from_slice(&self.version_minor.to_le_bytes());
         b.extend_from_slice(&HEADER_LEN.to_le_bytes());
         b.extend_from_slice(&0u32.to_le_bytes()); // flags
@@ -157,7 +162,7 @@ impl Header {
         }
         let major = c.u16("version_major")?;
         let minor = c.u16("version_minor")?;
-        if major != VERSION_MAJOR {
+        if !(VERSION_MAJOR_OLDEST..=VERSION_MAJOR).contains(&major) {
             return Err(DecodeError {
                 offset: 4,
                 kind: DecodeErrorKind::UnsupportedVersion { major, minor, supported: VERSION_MAJOR },
@@ -267,6 +272,7 @@ impl Header {
             }
         }
         let h = Header {
+            version_major: major,
             version_minor: minor,
             quant: Quant { origin, cell, bits },
             quads_base,

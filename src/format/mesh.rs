@@ -201,7 +201,23 @@ pub(crate) struct LevelMesh {
     dirty: Vec<(u32, u32)>,
     /// Per corner id, whether it is in `dirty`.
     dirty_mark: Vec<bool>,
+    /// Per vertex, the last [`Self::near`] or batch check that saw it (`near_epoch`).
+    near_mark: Vec<u32>,
+    near_epoch: u32,
+    /// A move batch's vertex ids, resolved.
+    move_ids: Vec<u32>,
+    /// The vertices near a batch's split.
+    near_buf: Vec<u32>,
+    near_corners: Vec<u32>,
 }
+
+/// The bit of a parsed move's vertex that makes the rest an index into the vertices near
+/// its batch's split ([`LevelMesh::near`]) rather than an id.
+pub(crate) const NEAR: u32 = 1 << 31;
+/// Most vertices near a split that a move batch can name (spec §8.2).
+pub(crate) const NEAR_MAX: usize = 256;
+/// Most corners ring 2 of [`LevelMesh::near`] scans.
+pub(crate) const NEAR_SCAN: usize = 1024;
 
 /// Adds `n` coarse steps `s` to `p`.
 #[inline]
@@ -343,6 +359,93 @@ impl LevelMesh {
             }
         }
         self.touch_v(v);
+    }
+
+    /// The vertices near `k` that a version 2 move batch names by index (spec §8.2), into
+    /// `out`: *ring 1* is, for each corner `c` of `k` in increasing corner id order, the
+    /// vertices at corners `c + 1`, `c + 2`, `c + 3`; *ring 2* continues in the same way
+    /// from each vertex of ring 1 in its order, over at most [`NEAR_SCAN`] corners in all.
+    /// Each vertex is listed once, where it first appears, `k` not at all, and the list
+    /// stops at [`NEAR_MAX`] vertices. This builds the list only until it is longer than
+    /// `need` (a prefix of the whole).
+    pub(crate) fn near(&mut self, k: u32, need: usize, out: &mut Vec<u32>) {
+        out.clear();
+        self.next_epoch();
+        self.near_mark[k as usize] = self.near_epoch;
+        let mut budget = usize::MAX;
+        self.near_ring(k, out, &mut budget);
+        let r1 = out.len();
+        let mut budget = NEAR_SCAN;
+        for i in 0..r1 {
+            if out.len() > need || out.len() >= NEAR_MAX || budget == 0 {
+                break;
+            }
+            self.near_ring(out[i], out, &mut budget);
+        }
+    }
+
+    /// A fresh `near_epoch`, with a mark for every vertex.
+    fn next_epoch(&mut self) {
+        if self.near_mark.len() < self.pos.len() {
+            self.near_mark.resize(self.pos.len(), 0);
+        }
+        self.near_epoch = self.near_epoch.wrapping_add(1);
+        if self.near_epoch == 0 {
+            self.near_mark.iter_mut().for_each(|m| *m = 0);
+            self.near_epoch = 1;
+        }
+    }
+
+    /// Appends the unmarked vertices of `u`'s faces to `out` (see [`Self::near`]), over at
+    /// most `budget` of its corners.
+    #[inline]
+    fn near_ring(&mut self, u: u32, out: &mut Vec<u32>, budget: &mut usize) {
+        let l = self.list(u);
+        if l.len() > 8 {
+            self.near_ring_long(u, out, budget);
+        } else {
+            let mut cs = [u32::MAX; 8];
+            cs[..l.len()].copy_from_slice(l);
+            let n = l.len();
+            cs[..n].sort_unstable();
+            for &c in &cs[..n] {
+                if !self.near_corner(c, out, budget) {
+                    break;
+                }
+            }
+        }
+    }
+
+    #[cold]
+    fn near_ring_long(&mut self, u: u32, out: &mut Vec<u32>, budget: &mut usize) {
+        let mut cs = std::mem::take(&mut self.near_corners);
+        cs.clear();
+        cs.extend_from_slice(self.list(u));
+        cs.sort_unstable();
+        for &c in cs.iter() {
+            if !self.near_corner(c, out, budget) {
+                break;
+            }
+        }
+        self.near_corners = cs;
+    }
+
+    /// [`Self::near_ring`] for one corner; false once the budget is spent.
+    #[inline(always)]
+    fn near_corner(&mut self, c: u32, out: &mut Vec<u32>, budget: &mut usize) -> bool {
+        if *budget == 0 {
+            return false;
+        }
+        *budget -= 1;
+        for j in 1..4 {
+            let w = self.corners[step(c, j) as usize];
+            let m = &mut self.near_mark[w as usize];
+            if *m != self.near_epoch && out.len() < NEAR_MAX {
+                *m = self.near_epoch;
+                out.push(w);
+            }
+        }
+        true
     }
 
     /// The corners of `v`, oldest first (list order is the reverse).
@@ -612,33 +715,90 @@ impl LevelMesh {
 
     /// Applies the moves forward (`sign` 1, refining) or backward (-1) with coarse step `s`;
     /// all or nothing.
-    pub fn apply_moves(&mut self, moves: &[Move], s: i64, sign: i64) -> Result<(), RecordFault> {
+    pub fn apply_moves(&mut self, moves: &[Move], k: u32, s: i64, sign: i64) -> Result<(), RecordFault> {
         if self.recording {
             // at most five journal words each
             self.journal.reserve(5 * moves.len());
         }
+        // version 2 names vertices near `k` first, by index (then `k` is valid: the
+        // batch's split follows it, or, coarsening, has just been undone)
+        let near = moves.first().is_some_and(|m| m.v & NEAR != 0);
+        let mut ids = std::mem::take(&mut self.move_ids);
+        if near {
+            if let Err(e) = self.resolve(moves, k, &mut ids) {
+                self.move_ids = ids;
+                return Err(e);
+            }
+        }
         // one pass; a refused move undoes the ones before it, newest first (exact)
+        let id = |ids: &[u32], j: usize| if near { ids[j] } else { moves[j].v };
+        let mut result = Ok(());
         for (j, m) in moves.iter().enumerate() {
-            match self.check_vertex_id(m.v).and_then(|()| self.on_grid(m.v, self.moved(m, s, sign))) {
+            let v = id(&ids, j);
+            match self.check_vertex_id(v).and_then(|()| self.on_grid(v, self.moved(v, m, s, sign))) {
                 Ok(p) => {
-                    self.set_pos(m.v, p);
-                    self.touch_v(m.v);
+                    self.set_pos(v, p);
+                    self.touch_v(v);
                 }
                 Err(e) => {
-                    for m in moves[..j].iter().rev() {
-                        let p = self.moved(m, s, -sign);
-                        self.pos[m.v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
+                    for (i, m) in moves[..j].iter().enumerate().rev() {
+                        let v = id(&ids, i);
+                        let p = self.moved(v, m, s, -sign);
+                        self.pos[v as usize] = [p[0] as i32, p[1] as i32, p[2] as i32];
                     }
-                    return Err(e);
+                    result = Err(e);
+                    break;
                 }
+            }
+        }
+        self.move_ids = ids;
+        result
+    }
+
+    /// The vertex ids of a version 2 batch at split `k` (spec §8.2): near indices looked up
+    /// in [`Self::near`] (ring 2 only when an index is past ring 1), and no vertex twice.
+    #[cold]
+    fn resolve(&mut self, moves: &[Move], k: u32, ids: &mut Vec<u32>) -> Result<(), RecordFault> {
+        self.check_vertex_id(k)?;
+        ids.clear();
+        let mut near = std::mem::take(&mut self.near_buf);
+        // near indices increase: the last near one is the largest
+        let last = moves.iter().take_while(|m| m.v & NEAR != 0).last().map_or(0, |m| m.v & !NEAR);
+        self.near(k, last as usize, &mut near);
+        let mut fault = None;
+        for m in moves {
+            if m.v & NEAR == 0 {
+                ids.push(m.v);
+            } else if let Some(&v) = near.get((m.v & !NEAR) as usize) {
+                ids.push(v);
+            } else {
+                fault = Some(RecordFault::NoSuchNear { vertex: k, index: m.v & !NEAR, count: near.len() as u32 });
+                break;
+            }
+        }
+        self.near_buf = near;
+        if let Some(f) = fault {
+            return Err(f);
+        }
+        // distinct: the near ones are (increasing indices), the far ones are (increasing
+        // ids); a far one must not be a near one
+        self.next_epoch();
+        let e = self.near_epoch;
+        for &v in ids.iter() {
+            // (an id past the vertices is refused when its move is applied)
+            if let Some(m) = self.near_mark.get_mut(v as usize) {
+                if *m == e {
+                    return Err(RecordFault::RepeatedMove { vertex: v });
+                }
+                *m = e;
             }
         }
         Ok(())
     }
 
     #[inline]
-    fn moved(&self, m: &Move, s: i64, sign: i64) -> [i64; 3] {
-        let p = self.p64(m.v);
+    fn moved(&self, v: u32, m: &Move, s: i64, sign: i64) -> [i64; 3] {
+        let p = self.p64(v);
         std::array::from_fn(|a| p[a] + m.delta[a] as i64 * sign * s)
     }
 
@@ -1540,8 +1700,8 @@ impl LevelMesh {
             self.touch_reset();
         }
         match *r {
-            Record::Moves { start, len } => {
-                return self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, 1)
+            Record::Moves { start, len, k } => {
+                return self.apply_moves(&moves[start as usize..(start + len) as usize], k, step_n, 1)
             }
             Record::Split(s) => self.split(&s, step_n, validate)?,
             Record::VertexRotation { v } => self.rotate_vertex(v, false, validate)?,
@@ -1575,8 +1735,8 @@ impl LevelMesh {
     pub fn coarsen(&mut self, r: &Record, moves: &[Move], step_n: i64) -> Result<(), RecordFault> {
         self.sync_lists();
         match *r {
-            Record::Moves { start, len } => {
-                self.apply_moves(&moves[start as usize..(start + len) as usize], step_n, -1)
+            Record::Moves { start, len, k } => {
+                self.apply_moves(&moves[start as usize..(start + len) as usize], k, step_n, -1)
             }
             Record::Split(s) => self.collapse(&s, step_n),
             Record::VertexRotation { v } => self.rotate_vertex(v, true, false),

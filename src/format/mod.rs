@@ -35,18 +35,21 @@
 //!   index up front, so a stream can refine chunk by chunk and a reader can seek.
 
 pub(crate) mod base;
-mod bytes;
+pub(crate) mod bytes;
 mod encode;
 mod error;
 pub(crate) mod header;
 pub(crate) mod mesh;
 mod quant;
 pub(crate) mod records;
+pub(crate) mod streams;
 mod writer;
 
 pub use bytes::crc32;
 pub use error::{BakeError, DecodeError, DecodeErrorKind, RecordFault};
-pub use header::{reseal_checksums, ChunkEntry, DecodeLimits, Header, MAGIC, VERSION_MAJOR, VERSION_MINOR};
+pub use header::{
+    reseal_checksums, ChunkEntry, DecodeLimits, Header, MAGIC, VERSION_MAJOR, VERSION_MAJOR_OLDEST, VERSION_MINOR,
+};
 pub use quant::{coarse_step, Quant};
 
 use crate::mesh::{QuadMesh, TriMesh};

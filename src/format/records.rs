@@ -1,9 +1,11 @@
-//! The records of a chunk (spec §8): their in-memory form and their bytes.
+//! The records of a chunk (spec §8): their in-memory form, and the parser of a chunk's
+//! fields, read from a version 1 chunk's bytes ([`V1Fields`]) or from the streams of a
+//! version 2 chunk (`streams::V2Fields`, where the writer's encoder is too).
 //!
 //! A chunk holds whole *transitions* in refinement order. A transition takes level `n` to
 //! level `n + 1`: an optional move batch, one split, then zero or more rotations.
 
-use super::bytes::{id_width, put_id, put_svarint, put_varint, unzigzag, Cursor};
+use super::bytes::{id_width, unzigzag, Cursor};
 use super::error::{DecodeError, DecodeErrorKind, RecordFault};
 
 /// Record kind in the low two bits of the opcode byte.
@@ -107,6 +109,9 @@ pub(crate) enum Record {
         start: u32,
         /// Number of moves.
         len: u32,
+        /// The vertex of the transition's split, near which version 2 names vertices
+        /// (spec §8.2).
+        k: u32,
     },
     /// A split.
     Split(Split),
@@ -146,53 +151,151 @@ pub(crate) struct Parsed {
     pub transitions: Vec<u32>,
 }
 
-/// Appends the bytes of `r` (spec §8.1), with `v` vertices and `f` faces before it.
-pub(crate) fn encode(out: &mut Vec<u8>, r: &Record, moves: &[Move], v: u32, f: u32) {
-    match *r {
-        Record::Moves { start, len } => {
-            out.push(KIND_MOVES);
-            let ms = &moves[start as usize..(start + len) as usize];
-            put_varint(out, ms.len() as u64);
-            let mut prev: i64 = -1;
-            for m in ms {
-                put_varint(out, (m.v as i64 - prev - 1) as u64);
-                prev = m.v as i64;
-                for a in m.delta {
-                    put_svarint(out, a as i64);
-                }
-            }
+/// Where [`parse`] reads a chunk's fields: one byte string in record order (version 1,
+/// [`V1Fields`]) or one per kind of field (version 2, `streams::V2Fields`).
+pub(crate) trait Fields {
+    /// The next opcode, or none at the end of the records.
+    fn op(&mut self) -> Result<Option<u8>, DecodeError>;
+    /// A split's flags byte.
+    fn split_flags(&mut self) -> Result<u8, DecodeError>;
+    /// A fixed-width id below `count`.
+    fn id(&mut self, what: &'static str, width: usize, count: u32) -> Result<u32, DecodeError>;
+    /// A split's face selector.
+    fn sel(&mut self) -> Result<u32, DecodeError>;
+    /// A split's coarse offset `r` and residual `res`.
+    fn positions(&mut self, s: &mut Split) -> Result<(), DecodeError>;
+    /// A dangling split's second residual.
+    fn dres(&mut self) -> Result<[i32; 3], DecodeError>;
+    /// A move batch at `v` vertices, appended to `out`; returns its count. `bad` makes the
+    /// error of a fault of the batch.
+    fn batch(
+        &mut self,
+        v: u32,
+        out: &mut Vec<Move>,
+        bad: &dyn Fn(RecordFault) -> DecodeError,
+    ) -> Result<u32, DecodeError>;
+    /// After the last record: nothing may be left.
+    fn finish(&self) -> Result<(), DecodeError>;
+    /// An error at the current place.
+    fn err(&self, kind: DecodeErrorKind) -> DecodeError;
+}
+
+/// A version 1 chunk: its records' bytes one after the other (spec §8.1).
+pub(crate) struct V1Fields<'a>(pub Cursor<'a>);
+
+impl Fields for V1Fields<'_> {
+    #[inline]
+    fn op(&mut self) -> Result<Option<u8>, DecodeError> {
+        if self.0.remaining() == 0 {
+            return Ok(None);
         }
-        Record::Split(s) => {
-            out.push(
-                KIND_SPLIT
-                    | (s.mode as u8) << 2
-                    | (s.form as u8) << 4
-                    | (s.then_rotate as u8) << 6
-                    | (s.side_exists as u8) << 7,
-            );
-            out.push(s.rot | s.parity << 2);
-            put_id(out, s.k, id_width(v));
-            if s.form != Form::Gap {
-                put_varint(out, s.sel as u64);
-            }
-            for a in s.r.into_iter().chain(s.res) {
-                put_svarint(out, a as i64);
-            }
-            if s.dangling() {
-                for a in s.dres {
-                    put_svarint(out, a as i64);
-                }
-            }
-        }
-        Record::VertexRotation { v: c } => {
-            out.push(KIND_VERTEX_ROTATION);
-            put_id(out, c, id_width(v));
-        }
-        Record::EdgeRotation { face, corner, spin } => {
-            out.push(KIND_EDGE_ROTATION | corner << 2 | ((spin == Spin::Cw) as u8) << 4);
-            put_id(out, face, id_width(f));
-        }
+        self.0.u8("opcode").map(Some)
     }
+
+    fn split_flags(&mut self) -> Result<u8, DecodeError> {
+        self.0.u8("split flags")
+    }
+
+    #[inline]
+    fn id(&mut self, what: &'static str, width: usize, count: u32) -> Result<u32, DecodeError> {
+        self.0.id(what, width, count)
+    }
+
+    fn sel(&mut self) -> Result<u32, DecodeError> {
+        Ok(self.0.varint_max("split selector", u32::MAX as u64)? as u32)
+    }
+
+    #[inline]
+    fn positions(&mut self, s: &mut Split) -> Result<(), DecodeError> {
+        let c = &mut self.0;
+        if let Some((x, len)) = c.peek_short_varints::<6>() {
+            // below 2^14: exact in i32
+            c.skip(len);
+            s.r = [unzigzag(x[0]) as i32, unzigzag(x[1]) as i32, unzigzag(x[2]) as i32];
+            s.res = [unzigzag(x[3]) as i32, unzigzag(x[4]) as i32, unzigzag(x[5]) as i32];
+        } else {
+            for a in 0..3 {
+                s.r[a] = c.svarint("split coarse offset")?;
+            }
+            for a in 0..3 {
+                s.res[a] = c.svarint("split residual")?;
+            }
+        }
+        Ok(())
+    }
+
+    fn dres(&mut self) -> Result<[i32; 3], DecodeError> {
+        let c = &mut self.0;
+        Ok([c.svarint("dangling residual")?, c.svarint("dangling residual")?, c.svarint("dangling residual")?])
+    }
+
+    fn batch(
+        &mut self,
+        v: u32,
+        out: &mut Vec<Move>,
+        bad: &dyn Fn(RecordFault) -> DecodeError,
+    ) -> Result<u32, DecodeError> {
+        let c = &mut self.0;
+        let n = c.varint_max("move count", v as u64)? as usize;
+        if n == 0 {
+            return Err(c.err(DecodeErrorKind::OutOfRange { what: "move count", value: 0, max: v as u64 }));
+        }
+        // four bytes or more each
+        out.reserve(n.min(c.remaining() / 4));
+        far_moves(c, None, n, v, out, bad)?;
+        Ok(n as u32)
+    }
+
+    fn finish(&self) -> Result<(), DecodeError> {
+        Ok(())
+    }
+
+    fn err(&self, kind: DecodeErrorKind) -> DecodeError {
+        self.0.err(kind)
+    }
+}
+
+/// `n` moves named by id (gaps in `ids`; offsets in `deltas`, or after each gap when
+/// `None`), appended to `out`.
+#[inline]
+pub(crate) fn far_moves<'a>(
+    ids: &mut Cursor<'a>,
+    mut deltas: Option<&mut Cursor<'a>>,
+    n: usize,
+    v: u32,
+    out: &mut Vec<Move>,
+    bad: &dyn Fn(RecordFault) -> DecodeError,
+) -> Result<(), DecodeError> {
+    let mut prev: i64 = -1;
+    for _ in 0..n {
+        if deltas.is_none() {
+            // the usual move (four short varints, a gap within the count) at once
+            if let Some(([gap, x, y, z], len)) = ids.peek_short_varints::<4>() {
+                let id = prev + 1 + gap as i64;
+                if id < v as i64 {
+                    ids.skip(len);
+                    prev = id;
+                    // below 2^14: exact in i32
+                    let delta = [unzigzag(x) as i32, unzigzag(y) as i32, unzigzag(z) as i32];
+                    out.push(Move { v: id as u32, delta });
+                    continue;
+                }
+            }
+        }
+        let gap = ids.varint_max("move vertex gap", v as u64)? as i64;
+        let id = prev + 1 + gap;
+        if id >= v as i64 {
+            return Err(bad(RecordFault::NoSuchVertex { vertex: id.min(u32::MAX as i64) as u32, count: v }));
+        }
+        prev = id;
+        let d: &mut Cursor<'a> = match deltas.as_deref_mut() {
+            Some(d) => d,
+            None => &mut *ids,
+        };
+        let delta = [d.svarint("move dx")?, d.svarint("move dy")?, d.svarint("move dz")?];
+        out.push(Move { v: id as u32, delta });
+    }
+    Ok(())
 }
 
 /// Parses a decompressed chunk that starts at `v` vertices and `f` faces and must end at
@@ -203,7 +306,7 @@ pub(crate) fn encode(out: &mut Vec<u8>, r: &Record, moves: &[Move], v: u32, f: u
 /// Malformed bytes, ids out of range, a transition that does not start with moves or a
 /// split, or counts that end elsewhere than declared.
 pub(crate) fn parse(
-    data: &[u8],
+    c: &mut impl Fields,
     chunk: u32,
     offset: u64,
     (mut v, mut f): (u32, u32),
@@ -213,16 +316,14 @@ pub(crate) fn parse(
     out.records.clear();
     out.moves.clear();
     out.transitions.clear();
-    let mut c = Cursor::new(data, offset);
     let bad = |record: usize, fault| DecodeError {
         offset,
         kind: DecodeErrorKind::BadRecord { chunk, record: record as u32, fault },
     };
     // true once the current transition has its split
     let mut have_split = true;
-    while c.remaining() > 0 {
+    while let Some(op) = c.op()? {
         let i = out.records.len();
-        let op = c.u8("opcode")?;
         let kind = op & 3;
         let rec = match kind {
             KIND_MOVES => {
@@ -231,40 +332,10 @@ pub(crate) fn parse(
                 }
                 out.transitions.push(i as u32);
                 have_split = false;
-                let n = c.varint_max("move count", v as u64)? as usize;
-                if n == 0 {
-                    return Err(c.err(DecodeErrorKind::OutOfRange { what: "move count", value: 0, max: v as u64 }));
-                }
                 let start = out.moves.len() as u32;
-                // four bytes or more each
-                out.moves.reserve(n.min(c.remaining() / 4));
-                let mut prev: i64 = -1;
-                for _ in 0..n {
-                    // the usual move (four short varints, a gap within the count) at once
-                    if let Some(([gap, x, y, z], len)) = c.peek_short_varints::<4>() {
-                        let id = prev + 1 + gap as i64;
-                        if id < v as i64 {
-                            c.skip(len);
-                            prev = id;
-                            // below 2^14: exact in i32
-                            let delta = [unzigzag(x) as i32, unzigzag(y) as i32, unzigzag(z) as i32];
-                            out.moves.push(Move { v: id as u32, delta });
-                            continue;
-                        }
-                    }
-                    let gap = c.varint_max("move vertex gap", v as u64)? as i64;
-                    let id = prev + 1 + gap;
-                    if id >= v as i64 {
-                        return Err(bad(
-                            i,
-                            RecordFault::NoSuchVertex { vertex: id.min(u32::MAX as i64) as u32, count: v },
-                        ));
-                    }
-                    prev = id;
-                    let delta = [c.svarint("move dx")?, c.svarint("move dy")?, c.svarint("move dz")?];
-                    out.moves.push(Move { v: id as u32, delta });
-                }
-                Record::Moves { start, len: n as u32 }
+                let n = c.batch(v, &mut out.moves, &|fault| bad(i, fault))?;
+                // (`k` is the split's, which follows)
+                Record::Moves { start, len: n, k: 0 }
             }
             KIND_SPLIT => {
                 let mode = match (op >> 2) & 3 {
@@ -286,12 +357,12 @@ pub(crate) fn parse(
                     out.transitions.push(i as u32);
                 }
                 have_split = true;
-                let b = c.u8("split flags")?;
+                let b = c.split_flags()?;
                 if b >> 5 != 0 || (mode != PosMode::Mid && b >> 2 != 0) {
                     return Err(c.err(DecodeErrorKind::Reserved { what: "split flags", value: b as u64 }));
                 }
                 let k = c.id("split vertex", id_width(v), v)?;
-                let sel = if form == Form::Gap { 0 } else { c.varint_max("split selector", u32::MAX as u64)? as u32 };
+                let sel = if form == Form::Gap { 0 } else { c.sel()? };
                 let mut s = Split {
                     k,
                     form,
@@ -305,27 +376,16 @@ pub(crate) fn parse(
                     res: [0; 3],
                     dres: [0; 3],
                 };
-                if let Some((x, len)) = c.peek_short_varints::<6>() {
-                    // below 2^14: exact in i32
-                    c.skip(len);
-                    s.r = [unzigzag(x[0]) as i32, unzigzag(x[1]) as i32, unzigzag(x[2]) as i32];
-                    s.res = [unzigzag(x[3]) as i32, unzigzag(x[4]) as i32, unzigzag(x[5]) as i32];
-                } else {
-                    for a in 0..3 {
-                        s.r[a] = c.svarint("split coarse offset")?;
-                    }
-                    for a in 0..3 {
-                        s.res[a] = c.svarint("split residual")?;
-                    }
-                }
+                c.positions(&mut s)?;
                 if s.dangling() {
-                    for a in 0..3 {
-                        s.dres[a] = c.svarint("dangling residual")?;
-                    }
+                    s.dres = c.dres()?;
                 }
                 let add = 1 + s.dangling() as u32;
                 if v.checked_add(add).is_none_or(|x| x > v_end) || f >= f_end {
                     return Err(bad(i, RecordFault::CountMismatch { quads: f + 1, vertices: v.saturating_add(add) }));
+                }
+                if let Some(Record::Moves { k: mk, .. }) = out.records.last_mut() {
+                    *mk = k;
                 }
                 v += add;
                 f += 1;
@@ -351,6 +411,7 @@ pub(crate) fn parse(
     if !have_split || v != v_end || f != f_end {
         return Err(bad(out.records.len(), RecordFault::CountMismatch { quads: f, vertices: v }));
     }
+    c.finish()?;
     out.transitions.push(out.records.len() as u32);
     Ok(())
 }

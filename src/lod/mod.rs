@@ -18,9 +18,11 @@ mod stream;
 
 pub use stream::LodStream;
 
+use crate::format::bytes::Cursor;
 use crate::format::header::{ChunkEntry, DecodeLimits, Header};
 use crate::format::mesh::LevelMesh;
-use crate::format::records::{parse, Parsed};
+use crate::format::records::{parse, Parsed, V1Fields};
+use crate::format::streams::{self, V2Fields};
 use crate::format::{coarse_step, DecodeError, DecodeErrorKind, Quant};
 use crate::QuadMesh;
 use std::ops::Range;
@@ -400,6 +402,7 @@ impl Lod {
                 });
             }
         }
+        let start = (self.chunk_vertices_start(c), self.chunk_start(c));
         if self.zstd.is_none() {
             let d = zstd::bulk::Decompressor::new().map_err(|x| DecodeError {
                 offset: at,
@@ -412,15 +415,35 @@ impl Lod {
             self.zstd = Some(Zstd(d));
         }
         let Some(Zstd(d)) = self.zstd.as_mut() else { unreachable!("set above") };
-        scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
-        let start = (self.chunk_vertices_start(c), self.chunk_start(c));
         if self.parsed[c].records.capacity() == 0 {
             self.parsed[c] = std::mem::take(&mut self.spare);
         }
         let parsed = &mut self.parsed[c];
-        // as many records as the index says, if the bytes can hold them (two bytes or more each)
-        parsed.records.reserve((e.records as usize).min(self.zbuf.len() / 2));
-        parse(&self.zbuf, c as u32, at, start, (e.vertices_end, e.quads_end), parsed)?;
+        let ends = (e.vertices_end, e.quads_end);
+        if self.header.version_major == 1 {
+            scan::decompress(d, src, e.decompressed_len, &mut self.zbuf, &format_args!("chunk {c}"), at)?;
+            // as many records as the index says, if the bytes can hold them (two bytes or more each)
+            parsed.records.reserve((e.records as usize).min(self.zbuf.len() / 2));
+            parse(&mut V1Fields(Cursor::new(&self.zbuf, at)), c as u32, at, start, ends, parsed)?;
+        } else {
+            let frames = streams::frames(src, e.decompressed_len, at)?;
+            self.zbuf.clear();
+            self.zbuf.resize(e.decompressed_len as usize, 0);
+            let mut pos = 0;
+            for (i, &(a, b, n)) in frames.iter().enumerate() {
+                let out = &mut self.zbuf[pos..pos + n as usize];
+                if b - a == n as usize {
+                    out.copy_from_slice(&src[a..b]);
+                } else {
+                    let what = format_args!("chunk {c} stream {}", streams::NAMES[i]);
+                    scan::decompress_into(d, &src[a..b], out, &what, at + a as u64)?;
+                }
+                pos += n as usize;
+            }
+            // as many records as the index says, if the ops can hold them (one byte each)
+            parsed.records.reserve((e.records as usize).min(frames[0].2 as usize));
+            parse(&mut V2Fields::new(&self.zbuf, &frames, at), c as u32, at, start, ends, parsed)?;
+        }
         if parsed.records.len() != e.records as usize {
             return Err(DecodeError {
                 offset: at,

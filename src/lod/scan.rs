@@ -245,8 +245,40 @@ pub(crate) fn decompress(
     what: &dyn std::fmt::Display,
     at: u64,
 ) -> Result<(), DecodeError> {
-    let bad =
-        |detail: String| err(at, DecodeErrorKind::Decompress { what: what.to_string(), expected: n as u64, detail });
+    check_frame(src, n, what, at)?;
+    out.clear();
+    out.reserve_exact(n as usize);
+    let got = d.decompress_to_buffer(src, out).map_err(|e| frame_error(n, what, at, e.to_string()))?;
+    if got != n as usize {
+        return Err(frame_error(n, what, at, format!("got {got} bytes")));
+    }
+    Ok(())
+}
+
+/// [`decompress`] into `out`, whose length is the frame's expected size.
+pub(crate) fn decompress_into(
+    d: &mut zstd::bulk::Decompressor<'static>,
+    src: &[u8],
+    out: &mut [u8],
+    what: &dyn std::fmt::Display,
+    at: u64,
+) -> Result<(), DecodeError> {
+    let n = out.len() as u32;
+    check_frame(src, n, what, at)?;
+    let got = d.decompress_to_buffer(src, out).map_err(|e| frame_error(n, what, at, e.to_string()))?;
+    if got != n as usize {
+        return Err(frame_error(n, what, at, format!("got {got} bytes")));
+    }
+    Ok(())
+}
+
+fn frame_error(n: u32, what: &dyn std::fmt::Display, at: u64, detail: String) -> DecodeError {
+    err(at, DecodeErrorKind::Decompress { what: what.to_string(), expected: n as u64, detail })
+}
+
+/// `src` is exactly one zstd frame, and declares no other size than `n` (spec §3.7).
+fn check_frame(src: &[u8], n: u32, what: &dyn std::fmt::Display, at: u64) -> Result<(), DecodeError> {
+    let bad = |detail: String| frame_error(n, what, at, detail);
     match zstd::zstd_safe::find_frame_compressed_size(src) {
         Ok(len) if len == src.len() => {}
         Ok(len) => return Err(bad(format!("frame is {len} of {} bytes", src.len()))),
@@ -255,15 +287,8 @@ pub(crate) fn decompress(
     // a frame that declares its size must declare the expected one: refused before a
     // buffer of the size the index claims is reserved (spec §3.7)
     match zstd::zstd_safe::get_frame_content_size(src) {
-        Ok(Some(size)) if size != n as u64 => return Err(bad(format!("the frame declares {size} bytes"))),
-        Ok(_) => {}
-        Err(_) => return Err(bad("no valid frame header".into())),
+        Ok(Some(size)) if size != n as u64 => Err(bad(format!("the frame declares {size} bytes"))),
+        Ok(_) => Ok(()),
+        Err(_) => Err(bad("no valid frame header".into())),
     }
-    out.clear();
-    out.reserve_exact(n as usize);
-    let got = d.decompress_to_buffer(src, out).map_err(|e| bad(e.to_string()))?;
-    if got != n as usize {
-        return Err(bad(format!("got {got} bytes")));
-    }
-    Ok(())
 }

@@ -45,7 +45,18 @@ struct File {
     entries: Vec<Entry>,
     levels: Vec<u8>,
     base: Vec<u8>,
+    /// Version 1: each chunk's records. Version 2: each chunk's streams, one after the
+    /// other, of the lengths in `streams`.
     chunks: Vec<Vec<u8>>,
+    /// Version 2: each chunk's stream lengths (spec §10).
+    streams: Vec<[usize; STREAMS]>,
+}
+
+/// Streams of a version 2 chunk (spec §8.7).
+const STREAMS: usize = 14;
+
+fn major(b: &[u8]) -> u16 {
+    u16::from_le_bytes([b[4], b[5]])
 }
 
 /// Section payloads `(kind, payload offset, length)`, in file order.
@@ -72,10 +83,29 @@ impl File {
         let chunks = payload(4);
         let mut entries = Vec::new();
         let mut raw = Vec::new();
+        let mut streams = Vec::new();
         for e in index.chunks(36) {
             let off = u64::from_le_bytes(e[0..8].try_into().unwrap()) as usize;
             let clen = le32(e, 8) as usize;
-            raw.push(zstd::bulk::decompress(&chunks[off..off + clen], le32(e, 12) as usize).unwrap());
+            let z = &chunks[off..off + clen];
+            if major(b) == 1 {
+                raw.push(zstd::bulk::decompress(z, le32(e, 12) as usize).unwrap());
+            } else {
+                // the table of (stream length, frame length), then the frames; a frame as
+                // long as its stream is the stream as it is
+                let mut at = 0;
+                let lens: Vec<(usize, usize)> =
+                    (0..STREAMS).map(|_| (varint(z, &mut at) as usize, varint(z, &mut at) as usize)).collect();
+                let mut data = Vec::new();
+                for &(n, zl) in &lens {
+                    let frame = &z[at..at + zl];
+                    data.extend(if zl == n { frame.to_vec() } else { zstd::bulk::decompress(frame, n).unwrap() });
+                    at += zl;
+                }
+                assert_eq!(at, z.len());
+                raw.push(data);
+                streams.push(std::array::from_fn(|i| lens[i].0));
+            }
             entries.push(Entry {
                 records: le32(e, 16),
                 quads_end: le32(e, 20),
@@ -90,7 +120,35 @@ impl File {
             levels: payload(2).to_vec(),
             base: zstd::bulk::decompress(&base[4..], le32(base, 0) as usize).unwrap(),
             chunks: raw,
+            streams,
         }
+    }
+
+    /// The compressed bytes of chunk `c` (what the crate writes: zstd level 19; in
+    /// version 2 each stream stored as it is where zstd does not make it shorter).
+    fn compress(&self, c: usize) -> Vec<u8> {
+        let raw = &self.chunks[c];
+        if major(&self.header) == 1 {
+            return zstd::bulk::compress(raw, 19).unwrap();
+        }
+        let (mut table, mut frames, mut at) = (Vec::new(), Vec::new(), 0);
+        for &n in &self.streams[c] {
+            let s = &raw[at..at + n];
+            at += n;
+            let z = zstd::bulk::compress(s, 19).unwrap();
+            let z = if z.len() < s.len() { z } else { s.to_vec() };
+            put_varint(&mut table, n as u64);
+            put_varint(&mut table, z.len() as u64);
+            frames.extend(z);
+        }
+        table.extend(frames);
+        table
+    }
+
+    /// Stream `i` of chunk `c` (version 2).
+    fn stream(&mut self, c: usize, i: usize) -> std::ops::Range<usize> {
+        let at: usize = self.streams[c][..i].iter().sum();
+        at..at + self.streams[c][i]
     }
 
     /// The file's bytes: compressed with zstd level 19 (what the crate writes), every
@@ -98,8 +156,8 @@ impl File {
     fn build(&self) -> Vec<u8> {
         let mut index = Vec::new();
         let mut data = Vec::new();
-        for (e, raw) in self.entries.iter().zip(&self.chunks) {
-            let z = zstd::bulk::compress(raw, 19).unwrap();
+        for (c, (e, raw)) in self.entries.iter().zip(&self.chunks).enumerate() {
+            let z = self.compress(c);
             index.extend_from_slice(&(data.len() as u64).to_le_bytes());
             for v in [z.len() as u32, raw.len() as u32, e.records, e.quads_end, e.vertices_end] {
                 index.extend_from_slice(&v.to_le_bytes());
@@ -335,14 +393,17 @@ fn kind(r: Result<(), DecodeError>) -> DecodeErrorKind {
 
 #[test]
 fn rebuilding_a_vector_from_the_spec_gives_its_bytes() {
-    for name in ["grid4", "sphere3", "hole12", "grid17"] {
-        let b = vector(name);
+    for name in ["grid4", "sphere3", "hole12", "grid17"].into_iter().flat_map(|n| [n.to_string(), format!("v1/{n}")]) {
+        let b = vector(&name);
         let f = File::parse(&b);
         assert!(f.build() == b, "{name}: rebuilt bytes differ");
         for (c, raw) in f.chunks.iter().enumerate() {
-            let recs = records(raw, chunk_start(&f, c));
-            assert_eq!(recs.len() as u32, f.entries[c].records, "{name} chunk {c}");
-            assert_eq!(recs.last().unwrap().end, raw.len());
+            // version 2: one op byte per record
+            let n = if major(&b) == 2 { f.streams[c][0] } else { records(raw, chunk_start(&f, c)).len() };
+            assert_eq!(n as u32, f.entries[c].records, "{name} chunk {c}");
+            if major(&b) == 1 {
+                assert_eq!(records(raw, chunk_start(&f, c)).last().unwrap().end, raw.len());
+            }
         }
         let mut g = b.clone();
         reseal_checksums(&mut g);
@@ -422,12 +483,19 @@ fn header_magic_versions_flags_and_extensions() {
     m[..4].copy_from_slice(b"QLOF");
     assert!(matches!(kind(run(&m, 1)), K::BadMagic { found } if &found == b"QLOF"));
     assert!(matches!(kind(run(b"PK\x03\x04 not a qlod file", 1)), K::BadMagic { .. }));
-    for major in [0u16, 2, 0xffff] {
+    for major in [0u16, 3, 0xffff] {
         let mut m = b.clone();
         m[4..6].copy_from_slice(&major.to_le_bytes());
         fix_header_crc(&mut m);
         let k = kind(run(&m, 1));
-        assert!(matches!(k, K::UnsupportedVersion { major: x, supported: 1, .. } if x == major), "{k:?}");
+        assert!(matches!(k, K::UnsupportedVersion { major: x, supported: 2, .. } if x == major), "{k:?}");
+    }
+    // a version 2 file read as version 1 (or the other way round) is refused, not misread
+    for (file, major) in [(b.clone(), 1u16), (vector("v1/grid4"), 2)] {
+        let mut m = file;
+        m[4..6].copy_from_slice(&major.to_le_bytes());
+        fix_header_crc(&mut m);
+        assert!(Lod::from_bytes(m.clone()).and_then(|mut l| l.set_quad_count(l.full_quads())).is_err());
     }
     // a later minor version is read (the header is unchanged for this reader)
     let mut m = b.clone();
@@ -572,12 +640,19 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
     assert!(matches!(k, K::Mismatch { what: "base decompressed length (minimum)", .. }), "{k:?}");
     // a chunk that declares far more bytes than its frame holds is refused from the frame
     // header, before a buffer of the declared size is reserved
-    let (_, index_at, _) = secs[0];
-    let mut m = b.clone();
-    put32(&mut m, index_at + 12, 1 << 28);
-    reseal_checksums(&mut m);
-    let k = kind(run(&m, 1));
-    assert!(matches!(k, K::Decompress { ref detail, .. } if detail.contains("declares")), "{k:?}");
+    // (version 2: the stream table does not add up to it)
+    for b in [b.clone(), vector("v1/grid4")] {
+        let (_, index_at, _) = sections(&b)[0];
+        let mut m = b.clone();
+        put32(&mut m, index_at + 12, 1 << 28);
+        reseal_checksums(&mut m);
+        let k = kind(run(&m, 1));
+        if major(&b) == 1 {
+            assert!(matches!(k, K::Decompress { ref detail, .. } if detail.contains("declares")), "{k:?}");
+        } else {
+            assert!(matches!(k, K::Mismatch { what: "chunk stream lengths", .. }), "{k:?}");
+        }
+    }
 }
 
 #[test]
@@ -734,7 +809,7 @@ fn with_id(raw: &[u8], r: &Rec, id: u32) -> Vec<u8> {
 fn records_with_out_of_range_ids_are_refused() {
     use DecodeErrorKind as K;
     for name in ["grid4", "hole12", "grid17"] {
-        let file = File::parse(&vector(name));
+        let file = File::parse(&vector(&format!("v1/{name}")));
         let mut kinds_seen = [false; 3];
         for (c, raw) in file.chunks.iter().enumerate() {
             for r in records(raw, chunk_start(&file, c)) {
@@ -787,7 +862,7 @@ fn records_that_would_break_the_mesh_are_refused() {
     use DecodeErrorKind as K;
     let mut faults = std::collections::BTreeSet::new();
     for name in ["grid4", "sphere3", "hole12"] {
-        let file = File::parse(&vector(name));
+        let file = File::parse(&vector(&format!("v1/{name}")));
         // the first three records but moves of each of the first three chunks, and the first
         // three vertex and edge rotations wherever they are in the file
         let mut rotations = [0usize; 4];
@@ -892,7 +967,7 @@ fn records_that_would_break_the_mesh_are_refused() {
 /// The reader must stay at exactly that level.
 #[test]
 fn a_refused_record_leaves_the_level_before_it_exactly() {
-    let b = vector("sphere3");
+    let b = vector("v1/sphere3");
     let file = File::parse(&b);
     let raw = &file.chunks[0];
     let recs = records(raw, chunk_start(&file, 0));
@@ -1018,13 +1093,13 @@ proptest! {
     /// readers agree, never panic, and every level they show is valid.
     #[test]
     fn random_mutations_never_panic(
-        vec in 0..4usize,
+        vec in 0..8usize,
         target in 0..4u8,
         chunk in any::<usize>(),
         muts in prop::collection::vec(mutation(), 1..4),
         seed in any::<u64>(),
     ) {
-        let name = ["grid4", "sphere3", "hole12", "grid17"][vec];
+        let name = ["grid4", "sphere3", "hole12", "grid17", "v1/grid4", "v1/sphere3", "v1/hole12", "v1/grid17"][vec];
         let b = vector(name);
         let m = match target {
             // raw bytes, checksums stale (caught by the checksums) or recomputed
@@ -1042,6 +1117,20 @@ proptest! {
             _ => {
                 let mut f = File::parse(&b);
                 let c = chunk % f.chunks.len();
+                if target == 2 && major(&b) == 2 {
+                    // inside one stream of a version 2 chunk, the stream table kept in step
+                    let i = (chunk / f.chunks.len()) % STREAMS;
+                    let r = f.stream(c, i);
+                    let mut data = f.chunks[c][r.clone()].to_vec();
+                    for x in &muts {
+                        apply(&mut data, x);
+                    }
+                    f.streams[c][i] = data.len();
+                    f.chunks[c].splice(r, data);
+                    f.entries[c].records = f.streams[c][0] as u32;
+                    let _ = both(&f.build(), seed);
+                    return Ok(());
+                }
                 let data = if target == 2 { &mut f.chunks[c] } else { &mut f.base };
                 for x in &muts {
                     apply(data, x);
@@ -1067,7 +1156,7 @@ proptest! {
 fn the_vectors_cover_every_record_feature() {
     let mut seen = std::collections::BTreeSet::new();
     for name in ["grid4", "sphere3", "hole12", "grid17"] {
-        let f = File::parse(&vector(name));
+        let f = File::parse(&vector(&format!("v1/{name}")));
         for (c, raw) in f.chunks.iter().enumerate() {
             for r in records(raw, chunk_start(&f, c)) {
                 let op = r.op;
@@ -1112,5 +1201,133 @@ fn the_vectors_cover_every_record_feature() {
     want.extend((0..2).map(|s| format!("edge rotation spin {s}")));
     for w in want {
         assert!(seen.contains(&w), "no vector has a {w} (seen: {seen:?})");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Version 2 (spec §8.2, §8.7, §10): streams and near-vertex move ids
+
+/// Streams of a version 2 chunk, by their place in the chunk (spec §8.7).
+const COUNTS: usize = 9;
+const NEAR_GAPS: usize = 10;
+const FAR_GAPS: usize = 11;
+
+/// A move batch of a version 2 chunk: `(count, near_count, near gaps, far gaps)`, each gap
+/// as the byte range of its varint within its stream.
+type Batch = (u64, u64, Vec<std::ops::Range<usize>>, Vec<std::ops::Range<usize>>);
+
+/// The move batches of chunk `c`.
+fn batches(f: &File, c: usize) -> Vec<Batch> {
+    let mut f = f.clone();
+    let (counts, near, far) = (f.stream(c, COUNTS), f.stream(c, NEAR_GAPS), f.stream(c, FAR_GAPS));
+    let raw = &f.chunks[c];
+    let (counts, near, far) = (&raw[counts], &raw[near], &raw[far]);
+    let (mut ac, mut an, mut af) = (0, 0, 0);
+    let mut out = Vec::new();
+    while ac < counts.len() {
+        let (n, m) = (varint(counts, &mut ac), varint(counts, &mut ac));
+        let gaps = |s: &[u8], at: &mut usize, k: u64| {
+            (0..k)
+                .map(|_| {
+                    let a = *at;
+                    varint(s, at);
+                    a..*at
+                })
+                .collect::<Vec<_>>()
+        };
+        let ng = gaps(near, &mut an, m);
+        let fg = gaps(far, &mut af, n - m);
+        out.push((n, m, ng, fg));
+    }
+    out
+}
+
+/// `f` with the bytes `r` of stream `i` of chunk `c` replaced by `with`.
+fn with_stream_bytes(f: &File, c: usize, i: usize, r: std::ops::Range<usize>, with: &[u8]) -> Vec<u8> {
+    let mut g = f.clone();
+    let s = g.stream(c, i);
+    g.chunks[c].splice(s.start + r.start..s.start + r.end, with.iter().copied());
+    g.streams[c][i] = g.streams[c][i] + with.len() - r.len();
+    g.build()
+}
+
+fn fault_of(bytes: &[u8]) -> Option<RecordFault> {
+    match run(bytes, 1) {
+        Err(DecodeError { kind: DecodeErrorKind::BadRecord { fault, .. }, .. }) => Some(fault),
+        _ => None,
+    }
+}
+
+#[test]
+fn version2_batches_naming_no_near_vertex_or_a_vertex_twice_are_refused() {
+    let (mut past, mut twice) = (0, 0);
+    for name in ["grid4", "sphere3", "hole12", "grid17"] {
+        let f = File::parse(&vector(name));
+        for c in 0..f.chunks.len() {
+            for (n, m, ng, fg) in batches(&f, c) {
+                if m >= 1 && past < 3 {
+                    // the last near index of the batch becomes 200: within the format's
+                    // 256, past the few vertices near a split of these meshes
+                    let raw = &f.chunks[c][f.clone().stream(c, NEAR_GAPS)];
+                    let prev: u64 = ng[..ng.len() - 1].iter().map(|r| varint(raw, &mut r.start.clone()) + 1).sum();
+                    let mut v = Vec::new();
+                    put_varint(&mut v, 200 - prev);
+                    let b = with_stream_bytes(&f, c, NEAR_GAPS, ng[ng.len() - 1].clone(), &v);
+                    let fault = fault_of(&b);
+                    assert!(matches!(fault, Some(RecordFault::NoSuchNear { index: 200, .. })), "{name}: {fault:?}");
+                    past += 1;
+                }
+                if m >= 1 && n > m && twice < 3 {
+                    // the first far id made each vertex in turn: one of them is a near one
+                    let vertices = le32(&f.header, 36);
+                    let found = (0..vertices as u64).any(|g| {
+                        let mut v = Vec::new();
+                        put_varint(&mut v, g);
+                        let b = with_stream_bytes(&f, c, FAR_GAPS, fg[0].clone(), &v);
+                        matches!(fault_of(&b), Some(RecordFault::RepeatedMove { .. }))
+                    });
+                    assert!(found, "{name} chunk {c}: no far id repeats a near vertex");
+                    twice += 1;
+                }
+            }
+        }
+    }
+    assert!(past >= 3 && twice >= 3, "the vectors have too few batches with near and far moves ({past}, {twice})");
+}
+
+#[test]
+fn version2_stream_tables_that_do_not_add_up_are_refused() {
+    use DecodeErrorKind as K;
+    let b = vector("grid17");
+    let f = File::parse(&b);
+    let (_, chunks_at, _) = sections(&b).into_iter().find(|s| s.0 == 4).unwrap();
+    // a frame longer than its stream
+    let mut m = b.clone();
+    let at = chunks_at + 1; // the first stream's frame length (its stream is under 128 bytes)
+    assert!(f.streams[0][0] < 128 && m[chunks_at] as usize == f.streams[0][0]);
+    m[at] = m[chunks_at] + 1;
+    reseal_checksums(&mut m);
+    let k = kind(run(&m, 1));
+    assert!(matches!(k, K::OutOfRange { what: "stream frame length", .. }), "{k:?}");
+    // a stream with bytes no record reads
+    let sel = f.clone().stream(0, 4);
+    let mut g = f.clone();
+    g.chunks[0].insert(sel.end, 0);
+    g.streams[0][4] += 1;
+    let k = kind(run(&g.build(), 1));
+    assert!(matches!(k, K::TrailingBytes { what: "selectors", count: 1 }), "{k:?}");
+    // every stream cut short by a byte (where it has one)
+    for i in 0..STREAMS {
+        let mut g = f.clone();
+        let r = g.stream(0, i);
+        if r.is_empty() {
+            continue;
+        }
+        g.chunks[0].remove(r.end - 1);
+        g.streams[0][i] -= 1;
+        if i == 0 {
+            g.entries[0].records -= 1;
+        }
+        assert!(run(&g.build(), 1).is_err(), "stream {i} cut short was read");
     }
 }

@@ -39,11 +39,17 @@ fn same(file: &str, found: &[u8], expected: &[u8]) {
 
 #[test]
 fn vectors_decode_to_the_committed_meshes() {
-    for v in vectors() {
-        let bytes = read(&format!("{}.qlod", v.name));
+    // the files of format version 2, and those of version 1 in `v1/`: the same levels
+    for (v, file) in
+        vectors().iter().flat_map(|v| [(v, format!("{}.qlod", v.name)), (v, format!("v1/{}.qlod", v.name))])
+    {
+        let bytes = read(&file);
+        let major = u16::from_le_bytes([bytes[4], bytes[5]]);
+        assert_eq!(major, if file.starts_with("v1/") { 1 } else { 2 }, "{file}");
         // refining from the base
         let expected = expected_files(v.name, &bytes);
-        for (file, contents) in &expected {
+        // (the container dump is of the version 2 file)
+        for (file, contents) in expected.iter().filter(|e| major == 2 || !e.0.ends_with(".info.txt")) {
             same(file, contents, &read(file));
         }
         // coarsening from the full level gives the same meshes
@@ -102,7 +108,7 @@ fn vectors_are_regenerated_byte_for_byte() {
 }
 
 /// The independent decoder of `format-spec/reference/` (Python, written from the spec
-/// alone) decodes every vector to the committed meshes, both ways. Skipped with a message
+/// alone) decodes every vector, of both format versions, to the committed meshes, both ways. Skipped with a message
 /// when `python3` or the `zstd` tool is missing.
 #[test]
 fn the_reference_decoder_written_from_the_spec_agrees() {
@@ -114,5 +120,9 @@ fn the_reference_decoder_written_from_the_spec_agrees() {
     let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("format-spec/reference/qlod_decode.py");
     let out = std::process::Command::new("python3").arg(&script).output().unwrap();
     assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
-    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().filter(|l| l.ends_with(": ok")).count(), vectors().len());
+    // each vector in version 2 and in version 1
+    assert_eq!(
+        String::from_utf8_lossy(&out.stdout).lines().filter(|l| l.ends_with(": ok")).count(),
+        2 * vectors().len()
+    );
 }

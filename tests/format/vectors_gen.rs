@@ -118,7 +118,7 @@ pub fn info(bytes: &[u8], lod: &Lod, name: &str) -> String {
     let _ = writeln!(s, "{name}.qlod: {} bytes", bytes.len());
     let _ = writeln!(s, "header (bytes 0..{}):", u32_at(bytes, 8));
     let _ = writeln!(s, "  magic {:?}", std::str::from_utf8(&bytes[0..4]).unwrap());
-    let _ = writeln!(s, "  version {}.{}", u16::from_le_bytes([bytes[4], bytes[5]]), h.version_minor);
+    let _ = writeln!(s, "  version {}.{}", h.version_major, h.version_minor);
     let _ = writeln!(s, "  header_len {}", u32_at(bytes, 8));
     let _ = writeln!(s, "  flags {:#x}", u32_at(bytes, 12));
     let _ = writeln!(s, "  bits_per_axis {}", h.quant.bits);
@@ -185,12 +185,58 @@ pub fn info(bytes: &[u8], lod: &Lod, name: &str) -> String {
     let chunks = payload(4);
     for (i, e) in lod.chunks().iter().enumerate() {
         let z = &chunks[e.offset as usize..e.offset as usize + e.compressed_len as usize];
-        let raw = zstd::bulk::decompress(z, e.decompressed_len as usize).unwrap();
-        let _ = writeln!(s, "chunk {i}, decompressed ({} bytes, {} records):", raw.len(), e.records);
-        hex(&mut s, &raw);
+        if h.version_major == 1 {
+            let raw = zstd::bulk::decompress(z, e.decompressed_len as usize).unwrap();
+            let _ = writeln!(s, "chunk {i}, decompressed ({} bytes, {} records):", raw.len(), e.records);
+            hex(&mut s, &raw);
+            continue;
+        }
+        // version 2: the stream table, then one frame per non-empty stream (spec §10)
+        let _ = writeln!(s, "chunk {i} ({} records), streams decompressed:", e.records);
+        let mut at = 0;
+        let mut varint = || {
+            let (mut v, mut sh) = (0u64, 0);
+            loop {
+                let b = z[at];
+                at += 1;
+                v |= ((b & 0x7f) as u64) << sh;
+                sh += 7;
+                if b < 0x80 {
+                    return v as usize;
+                }
+            }
+        };
+        let lens: Vec<(usize, usize)> = STREAM_NAMES.iter().map(|_| (varint(), varint())).collect();
+        let mut pos = at;
+        for (name, (n, zl)) in STREAM_NAMES.iter().zip(lens) {
+            // (a frame as long as its stream is the stream stored as it is)
+            let raw =
+                if zl == n { z[pos..pos + n].to_vec() } else { zstd::bulk::decompress(&z[pos..pos + zl], n).unwrap() };
+            pos += zl;
+            let _ = writeln!(s, "  stream {name} ({n} bytes, frame {zl} bytes):");
+            hex(&mut s, &raw);
+        }
     }
     s
 }
+
+/// The streams of a version 2 chunk, in order (spec §8.7).
+const STREAM_NAMES: [&str; 14] = [
+    "ops",
+    "split flags",
+    "id low bytes",
+    "id high bytes",
+    "selectors",
+    "coarse offsets",
+    "residual low bytes",
+    "residual high parts",
+    "dangling residuals",
+    "move counts",
+    "near move gaps",
+    "far move gaps",
+    "near move offsets",
+    "far move offsets",
+];
 
 /// `(kind, payload offset, length)` of each section.
 fn sections_of(bytes: &[u8]) -> Vec<(u32, usize, usize)> {

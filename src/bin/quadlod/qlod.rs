@@ -150,13 +150,7 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<()> {
     let size = bytes.len();
     let mut lod = Lod::from_bytes(bytes).with_context(|| format!("{}", args.input.display()))?;
     let h = *lod.header();
-    println!(
-        "{}: qlod {}.{}, {} bytes",
-        args.input.display(),
-        quadlod::format::VERSION_MAJOR,
-        h.version_minor,
-        thousands(size)
-    );
+    println!("{}: qlod {}.{}, {} bytes", args.input.display(), h.version_major, h.version_minor, thousands(size));
     println!("  quads     {} (full) .. {} (base)", thousands(h.quads_full as usize), thousands(h.quads_base as usize));
     println!("  vertices  {} .. {}", thousands(h.vertices_full as usize), thousands(h.vertices_base as usize));
     println!(
