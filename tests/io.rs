@@ -526,3 +526,21 @@ fn gltf_without_a_default_scene_reads_all_scenes_and_without_scenes_all_meshes()
     let e = read_json(&meshopt).unwrap_err();
     assert!(matches!(e.kind, ReadErrorKind::Unsupported { .. }), "{e}");
 }
+
+/// A command whose stdout is a closed pipe (`quadlod info F | head` after `head` has
+/// exited) ends quietly with success: no panic message, no failure.
+#[test]
+fn a_closed_stdout_is_not_a_failure() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("format-spec/vectors/hole12.qlod");
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod"))
+        .arg("info")
+        .arg(&file)
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success() && stderr.is_empty(), "{:?}: {stderr}", out.status);
+}

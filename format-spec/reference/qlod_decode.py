@@ -571,6 +571,25 @@ class Level:
         return [[f32(o[a] + float(p[a]) * c) for a in range(3)] for p in self.m.pos]
 
 
+def move_kinds(f):
+    """Version 2: how many moves name a vertex of ring 1 of their split, of ring 2, or by id."""
+    lv, counts = Level(f), [0, 0, 0]
+    while lv.n < f.qf:
+        tr = f.transitions[lv.n - f.qb]
+        if tr[0][0] == "moves":
+            k, seen, r1 = split_k(tr), set(), 0
+            for c in lv.m.corners_of(k):
+                for j in (1, 2, 3):
+                    w = lv.m.C[step(c, j)]
+                    if w != k and w not in seen:
+                        seen.add(w)
+                        r1 += 1
+            for v, _ in tr[0][1]:
+                counts[2 if v[0] == "far" else 0 if v[1] < r1 else 1] += 1
+        lv.set(lv.n + 1)
+    return counts
+
+
 def check_vectors():
     # version 2 vectors, and the version 1 files of vectors/v1/ (same levels, same expectations)
     files = sorted(VECTORS.glob("*.qlod")) + sorted((VECTORS / "v1").glob("*.qlod"))
@@ -594,7 +613,8 @@ def check_vectors():
             coarsen.set(n)
             want = (VECTORS / ("%s.q%d.raw.txt" % (name, n))).read_text()
             assert coarsen.raw() == want, "%s at %d quads (coarsened) differs" % (name, n)
-        print("%s (version %d): %d transitions, levels %s decoded both ways: ok" % (name, f.major, len(f.transitions), counts))
+        kinds = "; moves near ring 1 / ring 2 / far: %d / %d / %d" % tuple(move_kinds(f)) if f.major == 2 else ""
+        print("%s (version %d): %d transitions, levels %s decoded both ways%s: ok" % (name, f.major, len(f.transitions), counts, kinds))
 
 
 if __name__ == "__main__":

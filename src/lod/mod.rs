@@ -201,6 +201,28 @@ impl Lod {
         &self.index
     }
 
+    /// For a version 2 file, each record stream's name (spec §8.7), bytes and bytes stored,
+    /// summed over the chunks whose bytes are present (read from their stream tables; none
+    /// is decompressed); `None` for version 1, or where a table does not parse (the chunk is
+    /// then refused when it is entered).
+    #[must_use]
+    pub fn stream_sizes(&self) -> Option<Vec<(&'static str, u64, u64)>> {
+        if self.header.version_major < 2 {
+            return None;
+        }
+        let mut out: Vec<(&'static str, u64, u64)> = streams::NAMES.iter().map(|&n| (n, 0, 0)).collect();
+        for e in &self.index[..self.available] {
+            let at = self.chunks_at + e.offset;
+            let src = &self.data[at as usize..(at + e.compressed_len as u64) as usize];
+            let frames = streams::frames(src, e.decompressed_len, at).ok()?;
+            for (o, (a, b, n)) in out.iter_mut().zip(frames) {
+                o.1 += n as u64;
+                o.2 += (b - a) as u64;
+            }
+        }
+        Some(out)
+    }
+
     /// The level table: `(quads, error estimate)` from the base to the full level.
     #[must_use]
     pub fn levels(&self) -> &[(u32, f32)] {

@@ -121,8 +121,14 @@ fn the_reference_decoder_written_from_the_spec_agrees() {
     let out = std::process::Command::new("python3").arg(&script).output().unwrap();
     assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     // each vector in version 2 and in version 1
-    assert_eq!(
-        String::from_utf8_lossy(&out.stdout).lines().filter(|l| l.ends_with(": ok")).count(),
-        2 * vectors().len()
-    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(stdout.lines().filter(|l| l.ends_with(": ok")).count(), 2 * vectors().len(), "{stdout}");
+    // the version 2 vectors name moved vertices in each of the three ways of spec §8.2
+    let mut kinds = [0u64; 3];
+    for l in stdout.lines().filter_map(|l| l.split("ring 1 / ring 2 / far: ").nth(1)) {
+        for (k, x) in kinds.iter_mut().zip(l.trim_end_matches(": ok").split(" / ")) {
+            *k += x.parse::<u64>().unwrap();
+        }
+    }
+    assert!(kinds.iter().all(|&k| k > 0), "moves near ring 1 / ring 2 / far: {kinds:?}\n{stdout}");
 }

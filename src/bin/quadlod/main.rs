@@ -143,6 +143,34 @@ fn main() -> ExitCode {
         rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().ok();
     }
     let ctx = progress::Ctx { quiet: cli.quiet };
+    // `println!` panics when stdout is a closed pipe (`quadlod info F | head`): that panic
+    // is not a failure of the command, so it unwinds quietly (dropping, and so removing,
+    // any temporary output file) and the command ends with success, as the `BrokenPipe`
+    // errors below do
+    let default_hook = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if !is_broken_pipe(info.payload()) {
+            default_hook(info);
+        }
+    }));
+    match std::panic::catch_unwind(move || run(cli, ctx)) {
+        Ok(code) => code,
+        Err(payload) if is_broken_pipe(payload.as_ref()) => ExitCode::SUCCESS,
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// Whether a panic is `println!`'s on a closed stdout.
+fn is_broken_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+    let msg = payload
+        .downcast_ref::<String>()
+        .map(String::as_str)
+        .or_else(|| payload.downcast_ref::<&str>().copied())
+        .unwrap_or("");
+    msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe")
+}
+
+fn run(cli: Cli, ctx: progress::Ctx) -> ExitCode {
     let result: anyhow::Result<()> = match cli.command {
         Some(Command::Stats(args)) => stats::run(&ctx, &args),
         None => {

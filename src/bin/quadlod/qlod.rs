@@ -168,6 +168,17 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<()> {
         thousands(records as usize),
         cbytes as f64 / (h.quads_full - h.quads_base).max(1) as f64
     );
+    if let Some(st) = lod.stream_sizes() {
+        println!("  streams   (version 2: stored bytes / bytes, over all chunks)");
+        for (name, raw, stored) in st {
+            println!(
+                "    {name:20} {:>10} / {:>10} B ({:.1}% of the chunks)",
+                thousands(stored as usize),
+                thousands(raw as usize),
+                100.0 * stored as f64 / cbytes.max(1) as f64
+            );
+        }
+    }
     println!("  chunk   offset  compressed  raw      records  quads_end  error_end    crc32");
     for (i, c) in chunks.iter().enumerate() {
         println!(
