@@ -410,11 +410,17 @@ def split(m, sp, s):
             raise Bad("fan")
         first = cs[j]
     elif form == 1:
+        if sp["sel"] > val or (sp["sel"] == 0 and sp["side"]) or border_out is None:
+            raise Bad("fan")
         first, count = border_out, sp["sel"]
     elif form == 2:
-        first, count = cs[sp["sel"]], None
+        if sp["sel"] > val or (sp["sel"] == val and (sp["side"] or border_in is None)):
+            raise Bad("fan")
+        first, count = (cs[sp["sel"]] if sp["sel"] < val else None), None
+    # a dangling split with sel 0 (BorderCount) or val (FaceBorder) moves no face
+    empty = form == 3 or (form == 1 and sp["sel"] == 0) or (form == 2 and sp["sel"] == val)
     walk = []
-    if form != 3:
+    if not empty:
         walk = [first]
         wrapped = False
         while count is None or len(walk) < count:
@@ -434,9 +440,9 @@ def split(m, sp, s):
     if form == 0:
         b, d = m.out(first), m.inn(last)
     elif form == 1:
-        b, d = (m.inn(border_in) if sp["side"] else NEW), m.inn(last)
+        b, d = (m.inn(border_in) if sp["side"] else NEW), (m.inn(last) if walk else m.out(border_out))
     elif form == 2:
-        b, d = m.out(first), (m.out(border_out) if sp["side"] else NEW)
+        b, d = (m.out(first) if walk else m.inn(border_in)), (m.out(border_out) if sp["side"] else NEW)
     else:
         b, d = m.inn(border_in), m.out(border_out)
     if b == d or b == k or d == k:
@@ -572,10 +578,17 @@ class Level:
 
 
 def move_kinds(f):
-    """Version 2: how many moves name a vertex of ring 1 of their split, of ring 2, or by id."""
-    lv, counts = Level(f), [0, 0, 0]
+    """Version 2: how many moves name a vertex of ring 1 of their split, of ring 2, or by
+    id; and how many dangling splits move no face (§8.3)."""
+    lv, counts = Level(f), [0, 0, 0, 0]
     while lv.n < f.qf:
         tr = f.transitions[lv.n - f.qb]
+        for r in tr:
+            if r[0] == "split":
+                sp = r[1]
+                val = len(lv.m.corners_of(sp["k"]))
+                if not sp["side"] and ((sp["form"] == 1 and sp["sel"] == 0) or (sp["form"] == 2 and sp["sel"] == val)):
+                    counts[3] += 1
         if tr[0][0] == "moves":
             k, seen, r1 = split_k(tr), set(), 0
             for c in lv.m.corners_of(k):
@@ -613,7 +626,7 @@ def check_vectors():
             coarsen.set(n)
             want = (VECTORS / ("%s.q%d.raw.txt" % (name, n))).read_text()
             assert coarsen.raw() == want, "%s at %d quads (coarsened) differs" % (name, n)
-        kinds = "; moves near ring 1 / ring 2 / far: %d / %d / %d" % tuple(move_kinds(f)) if f.major == 2 else ""
+        kinds = "; splits moving no face: %d; moves near ring 1 / ring 2 / far: %d / %d / %d" % tuple(move_kinds(f)[3:] + move_kinds(f)[:3]) if f.major == 2 else ""
         print("%s (version %d): %d transitions, levels %s decoded both ways%s: ok" % (name, f.major, len(f.transitions), counts, kinds))
 
 

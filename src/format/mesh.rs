@@ -757,7 +757,6 @@ impl LevelMesh {
 
     /// The vertex ids of a version 2 batch at split `k` (spec §8.2): near indices looked up
     /// in [`Self::near`] (ring 2 only when an index is past ring 1), and no vertex twice.
-    #[cold]
     fn resolve(&mut self, moves: &[Move], k: u32, ids: &mut Vec<u32>) -> Result<(), RecordFault> {
         self.check_vertex_id(k)?;
         ids.clear();
@@ -782,6 +781,9 @@ impl LevelMesh {
         }
         // distinct: the near ones are (increasing indices), the far ones are (increasing
         // ids); a far one must not be a near one
+        if moves.last().is_some_and(|m| m.v & NEAR != 0) {
+            return Ok(());
+        }
         self.next_epoch();
         let e = self.near_epoch;
         for &v in ids.iter() {

@@ -10,7 +10,7 @@ pub mod vectors_gen;
 
 use quadlod::lod::{Lod, LodStream};
 use std::path::PathBuf;
-use vectors_gen::{expected_files, levels_of, obj, raw, vectors, DIR};
+use vectors_gen::{expected_files, levels_of, obj, raw, vectors, DIR, V1};
 
 fn dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(DIR)
@@ -40,8 +40,10 @@ fn same(file: &str, found: &[u8], expected: &[u8]) {
 #[test]
 fn vectors_decode_to_the_committed_meshes() {
     // the files of format version 2, and those of version 1 in `v1/`: the same levels
-    for (v, file) in
-        vectors().iter().flat_map(|v| [(v, format!("{}.qlod", v.name)), (v, format!("v1/{}.qlod", v.name))])
+    let v1 = |v: &vectors_gen::Vector| V1.contains(&v.name).then(|| format!("v1/{}.qlod", v.name));
+    for (v, file) in vectors()
+        .iter()
+        .flat_map(|v| [Some(format!("{}.qlod", v.name)), v1(v)].into_iter().flatten().map(move |f| (v, f)))
     {
         let bytes = read(&file);
         let major = u16::from_le_bytes([bytes[4], bytes[5]]);
@@ -122,7 +124,7 @@ fn the_reference_decoder_written_from_the_spec_agrees() {
     assert!(out.status.success(), "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     // each vector in version 2 and in version 1
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert_eq!(stdout.lines().filter(|l| l.ends_with(": ok")).count(), 2 * vectors().len(), "{stdout}");
+    assert_eq!(stdout.lines().filter(|l| l.ends_with(": ok")).count(), vectors().len() + V1.len(), "{stdout}");
     // the version 2 vectors name moved vertices in each of the three ways of spec §8.2
     let mut kinds = [0u64; 3];
     for l in stdout.lines().filter_map(|l| l.split("ring 1 / ring 2 / far: ").nth(1)) {
@@ -131,4 +133,10 @@ fn the_reference_decoder_written_from_the_spec_agrees() {
         }
     }
     assert!(kinds.iter().all(|&k| k > 0), "moves near ring 1 / ring 2 / far: {kinds:?}\n{stdout}");
+    // and some dangling splits move no face (spec §8.3)
+    let empty: u64 = stdout
+        .lines()
+        .filter_map(|l| l.split("splits moving no face: ").nth(1)?.split(';').next()?.parse::<u64>().ok())
+        .sum();
+    assert!(empty >= 2, "{stdout}");
 }

@@ -58,6 +58,12 @@ pub fn vectors() -> Vec<Vector> {
             opts: opts(8, 12),
         },
         Vector {
+            name: "cyl14",
+            what: "open cylinder, 14 around x 3 along (two borders; dangling splits that move no face: BorderCount with sel 0 and FaceBorder with sel equal to the valence), 12-bit grid, chunks of 8 records",
+            mesh: common::cylinder(14, 3),
+            opts: opts(8, 12),
+        },
+        Vector {
             name: "grid17",
             what: "17 x 17 grid: more than 256 vertices (2-byte ids), 24-bit grid, chunks of 100 records",
             mesh: common::grid(17, 17),
@@ -65,6 +71,10 @@ pub fn vectors() -> Vec<Vector> {
         },
     ]
 }
+
+/// The vectors also committed in format version 1 (`v1/NAME.qlod`, written before
+/// version 2; `cyl14` came after).
+pub const V1: [&str; 4] = ["grid4", "sphere3", "hole12", "grid17"];
 
 /// Bakes a vector.
 pub fn bake_vector(v: &Vector) -> Baked {
