@@ -372,15 +372,16 @@ impl LevelMesh {
         out.clear();
         self.next_epoch();
         self.near_mark[k as usize] = self.near_epoch;
+        // (ring 1 may stop early too: then the list is long enough, and ring 2 not begun)
         let mut budget = usize::MAX;
-        self.near_ring(k, out, &mut budget);
+        self.near_ring(k, need, out, &mut budget);
         let r1 = out.len();
         let mut budget = NEAR_SCAN;
         for i in 0..r1 {
             if out.len() > need || out.len() >= NEAR_MAX || budget == 0 {
                 break;
             }
-            self.near_ring(out[i], out, &mut budget);
+            self.near_ring(out[i], need, out, &mut budget);
         }
     }
 
@@ -397,19 +398,19 @@ impl LevelMesh {
     }
 
     /// Appends the unmarked vertices of `u`'s faces to `out` (see [`Self::near`]), over at
-    /// most `budget` of its corners.
+    /// most `budget` of its corners, stopping once `out` is longer than `need`.
     #[inline]
-    fn near_ring(&mut self, u: u32, out: &mut Vec<u32>, budget: &mut usize) {
+    fn near_ring(&mut self, u: u32, need: usize, out: &mut Vec<u32>, budget: &mut usize) {
         let l = self.list(u);
         if l.len() > 8 {
-            self.near_ring_long(u, out, budget);
+            self.near_ring_long(u, need, out, budget);
         } else {
             let mut cs = [u32::MAX; 8];
             cs[..l.len()].copy_from_slice(l);
             let n = l.len();
             cs[..n].sort_unstable();
             for &c in &cs[..n] {
-                if !self.near_corner(c, out, budget) {
+                if out.len() > need || !self.near_corner(c, out, budget) {
                     break;
                 }
             }
@@ -417,13 +418,13 @@ impl LevelMesh {
     }
 
     #[cold]
-    fn near_ring_long(&mut self, u: u32, out: &mut Vec<u32>, budget: &mut usize) {
+    fn near_ring_long(&mut self, u: u32, need: usize, out: &mut Vec<u32>, budget: &mut usize) {
         let mut cs = std::mem::take(&mut self.near_corners);
         cs.clear();
         cs.extend_from_slice(self.list(u));
         cs.sort_unstable();
         for &c in cs.iter() {
-            if !self.near_corner(c, out, budget) {
+            if out.len() > need || !self.near_corner(c, out, budget) {
                 break;
             }
         }
