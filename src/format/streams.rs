@@ -4,8 +4,8 @@
 //! Version 1 wrote each record's bytes one after the other, so zstd saw vertex ids,
 //! residuals, offsets and counts interleaved and coded them with one set of statistics.
 //! Grouped by kind, each stream gets its own: bunny at tolerance 0.2, 583 KB as one
-//! interleaved frame per chunk against 471 KB in streams (with the near-vertex move ids of
-//! spec §8.2 in both).
+//! interleaved frame per chunk against 472 KB in streams, both with the near-vertex move
+//! ids of spec §8.2 (681 KB in version 1, without them).
 
 use super::bytes::{id_width, put_svarint, put_varint, zigzag, Cursor};
 use super::error::{DecodeError, DecodeErrorKind, RecordFault};
