@@ -615,3 +615,31 @@ pub enum OpenError {
     #[error(transparent)]
     Decode(DecodeError),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A file past its recording budget (spec §12.3; a hostile run of rotations, say) keeps
+    /// its transitions unrecorded: every pass applies and undoes them from their records,
+    /// resolving version 2's near moves on the mesh each time, refining and coarsening. The
+    /// levels are those a reader that recorded everything shows.
+    #[test]
+    fn unrecorded_transitions_give_the_same_levels() {
+        let bytes = crate::format::bake(&crate::simplify::doc_grid(14), None, &Default::default(), None).unwrap().bytes;
+        let mut recorded = Lod::from_bytes(bytes.clone()).unwrap();
+        let mut unrecorded = Lod::from_bytes(bytes).unwrap();
+        unrecorded.recorded = usize::MAX / 2;
+        let sizes = recorded.stream_sizes().unwrap();
+        assert!(sizes[10].1 > 0 && sizes[11].1 > 0, "near and far moves: {sizes:?}");
+        let (base, full) = (recorded.base_quads(), recorded.full_quads());
+        for n in [full, base, (base + full) / 2, full, base + 1, full / 3, full - 1, base] {
+            recorded.set_quad_count(n).unwrap();
+            unrecorded.set_quad_count(n).unwrap();
+            assert_eq!(recorded.quads(), unrecorded.quads(), "{n}");
+            assert_eq!(recorded.positions_raw(), unrecorded.positions_raw(), "{n}");
+        }
+        assert!(recorded.replay.iter().all(|r| !r.ends.is_empty()));
+        assert!(unrecorded.replay.iter().all(|r| r.ends.is_empty()));
+    }
+}
