@@ -4,8 +4,9 @@
 //! Why LEB128 and not bincode's varint: bincode 2's `standard()` varint stores 0..=250 in
 //! one byte and every value from 251 to 65535 in three (a `251` tag and a `u16`). Our
 //! position residuals are mostly 100..1000 grid steps, right across that jump: LEB128 needs
-//! two bytes there, bincode three. Measured on the bunny the records are 17% larger with
-//! bincode's scheme (see `RecordBytes::bincode` in the bake report).
+//! two bytes there, bincode three. Measured on the bunny the records before compression
+//! are 14% larger with bincode's scheme (17% against version 1's layout; see
+//! `RecordBytes::bincode` in the bake report).
 
 use super::error::{DecodeError, DecodeErrorKind};
 
