@@ -5,8 +5,7 @@
 //! one byte and every value from 251 to 65535 in three (a `251` tag and a `u16`). Our
 //! position residuals are mostly 100..1000 grid steps, right across that jump: LEB128 needs
 //! two bytes there, bincode three. Measured on the bunny the records before compression
-//! are 14% larger with bincode's scheme (17% against version 1's layout; see
-//! `RecordBytes::bincode` in the bake report).
+//! are 14% larger with bincode's scheme (see `RecordBytes::bincode` in the bake report).
 
 use super::error::{DecodeError, DecodeErrorKind};
 
