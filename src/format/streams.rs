@@ -1,5 +1,5 @@
 //! Version 2 chunks (spec §8.7, §10): the fields of a chunk's records in separate
-//! *streams*, one per kind of field, each its own zstd frame.
+//! *streams*, one per kind of field, each its own zstd frame or stored as it is.
 //!
 //! Version 1 wrote each record's bytes one after the other, so zstd saw vertex ids,
 //! residuals, offsets and counts interleaved and coded them with one set of statistics.
