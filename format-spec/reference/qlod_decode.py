@@ -626,7 +626,10 @@ def check_vectors():
             coarsen.set(n)
             want = (VECTORS / ("%s.q%d.raw.txt" % (name, n))).read_text()
             assert coarsen.raw() == want, "%s at %d quads (coarsened) differs" % (name, n)
-        kinds = "; splits moving no face: %d; moves near ring 1 / ring 2 / far: %d / %d / %d" % tuple(move_kinds(f)[3:] + move_kinds(f)[:3]) if f.major == 2 else ""
+        kinds = ""
+        if f.major == 2:
+            k = move_kinds(f)
+            kinds = "; splits moving no face: %d; moves near ring 1 / ring 2 / far: %d / %d / %d" % (k[3], k[0], k[1], k[2])
         print("%s (version %d): %d transitions, levels %s decoded both ways%s: ok" % (name, f.major, len(f.transitions), counts, kinds))
 
 

@@ -256,6 +256,12 @@ impl<'a> Cursor<'a> {
         })
     }
 
+    /// Three zig-zag varints (an offset or a residual), named `what` axis by axis.
+    #[inline(always)]
+    pub fn svarints(&mut self, what: [&'static str; 3]) -> Result<[i32; 3], DecodeError> {
+        Ok([self.svarint(what[0])?, self.svarint(what[1])?, self.svarint(what[2])?])
+    }
+
     /// A fixed-width little-endian id of `width` bytes that must be below `count`.
     #[inline]
     pub fn id(&mut self, what: &'static str, width: usize, count: u32) -> Result<u32, DecodeError> {
@@ -263,15 +269,20 @@ impl<'a> Cursor<'a> {
         let b = self.bytes(width, what)?;
         let mut a = [0u8; 4];
         a[..width].copy_from_slice(b);
-        let v = u32::from_le_bytes(a);
-        if v >= count {
-            return Err(DecodeError {
-                offset: at,
-                kind: DecodeErrorKind::OutOfRange { what, value: v as u64, max: count.saturating_sub(1) as u64 },
-            });
-        }
-        Ok(v)
+        id_below(u32::from_le_bytes(a), count, what, at)
     }
+}
+
+/// `v`, an id read at file offset `at`, if it is below `count` (spec §3.4).
+#[inline]
+pub(crate) fn id_below(v: u32, count: u32, what: &'static str, at: u64) -> Result<u32, DecodeError> {
+    if v >= count {
+        return Err(DecodeError {
+            offset: at,
+            kind: DecodeErrorKind::OutOfRange { what, value: v as u64, max: count.saturating_sub(1) as u64 },
+        });
+    }
+    Ok(v)
 }
 
 /// CRC-32 (IEEE 802.3, reflected, polynomial `0xEDB88320`, initial value and final xor

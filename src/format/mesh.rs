@@ -409,11 +409,7 @@ impl LevelMesh {
             cs[..l.len()].copy_from_slice(l);
             let n = l.len();
             cs[..n].sort_unstable();
-            for &c in &cs[..n] {
-                if out.len() > need || !self.near_corner(c, out, budget) {
-                    break;
-                }
-            }
+            self.near_corners_in(&cs[..n], need, out, budget);
         }
     }
 
@@ -423,12 +419,19 @@ impl LevelMesh {
         cs.clear();
         cs.extend_from_slice(self.list(u));
         cs.sort_unstable();
-        for &c in cs.iter() {
+        self.near_corners_in(&cs, need, out, budget);
+        self.near_corners = cs;
+    }
+
+    /// [`Self::near_corner`] for each of the sorted corners `cs` while `out` is not longer
+    /// than `need` and the budget lasts.
+    #[inline(always)]
+    fn near_corners_in(&mut self, cs: &[u32], need: usize, out: &mut Vec<u32>, budget: &mut usize) {
+        for &c in cs {
             if out.len() > need || !self.near_corner(c, out, budget) {
                 break;
             }
         }
-        self.near_corners = cs;
     }
 
     /// [`Self::near_ring`] for one corner; false once the budget is spent.

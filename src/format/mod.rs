@@ -43,6 +43,7 @@ pub(crate) mod mesh;
 mod quant;
 pub(crate) mod records;
 pub(crate) mod streams;
+pub use streams::NAMES as STREAM_NAMES;
 mod writer;
 
 pub use bytes::crc32;

@@ -214,19 +214,14 @@ impl Fields for V1Fields<'_> {
             s.r = [unzigzag(x[0]) as i32, unzigzag(x[1]) as i32, unzigzag(x[2]) as i32];
             s.res = [unzigzag(x[3]) as i32, unzigzag(x[4]) as i32, unzigzag(x[5]) as i32];
         } else {
-            for a in 0..3 {
-                s.r[a] = c.svarint("split coarse offset")?;
-            }
-            for a in 0..3 {
-                s.res[a] = c.svarint("split residual")?;
-            }
+            s.r = c.svarints(["split coarse offset"; 3])?;
+            s.res = c.svarints(["split residual"; 3])?;
         }
         Ok(())
     }
 
     fn dres(&mut self) -> Result<[i32; 3], DecodeError> {
-        let c = &mut self.0;
-        Ok([c.svarint("dangling residual")?, c.svarint("dangling residual")?, c.svarint("dangling residual")?])
+        self.0.svarints(["dangling residual"; 3])
     }
 
     fn batch(
@@ -254,6 +249,9 @@ impl Fields for V1Fields<'_> {
         self.0.err(kind)
     }
 }
+
+/// The names of a move's offset, axis by axis, for errors.
+pub(crate) const MOVE_OFFSET: [&str; 3] = ["move dx", "move dy", "move dz"];
 
 /// `n` moves named by id (gaps in `ids`; offsets in `deltas`, or after each gap when
 /// `None`), appended to `out`.
@@ -292,7 +290,7 @@ pub(crate) fn far_moves<'a>(
             Some(d) => d,
             None => &mut *ids,
         };
-        let delta = [d.svarint("move dx")?, d.svarint("move dy")?, d.svarint("move dz")?];
+        let delta = d.svarints(MOVE_OFFSET)?;
         out.push(Move { v: id as u32, delta });
     }
     Ok(())

@@ -7,10 +7,10 @@
 //! interleaved frame per chunk against 472 KB in streams, both with the near-vertex move
 //! ids of spec §8.2 (681 KB in version 1, without them).
 
-use super::bytes::{id_width, put_svarint, put_varint, zigzag, Cursor};
+use super::bytes::{id_below, id_width, put_svarint, put_varint, zigzag, Cursor};
 use super::error::{DecodeError, DecodeErrorKind, RecordFault};
 use super::mesh::{NEAR, NEAR_MAX};
-use super::records::{far_moves, Fields, Form, Move, Record, Spin, Split};
+use super::records::{far_moves, Fields, Form, Move, Record, Spin, Split, MOVE_OFFSET};
 use super::records::{KIND_EDGE_ROTATION, KIND_MOVES, KIND_SPLIT, KIND_VERTEX_ROTATION};
 
 /// The streams of a version 2 chunk, in their order in the chunk (spec §8.7).
@@ -30,8 +30,9 @@ const FAR_GAPS: usize = 11;
 const NEAR_DELTAS: usize = 12;
 const FAR_DELTAS: usize = 13;
 
-/// Stream names, for errors and `quadlod info`.
-pub(crate) const NAMES: [&str; STREAMS] = [
+/// The names of a version 2 chunk's streams, in their order (spec §8.7), for errors and
+/// size reports (`Lod::stream_sizes`, `quadlod info`).
+pub const NAMES: [&str; STREAMS] = [
     "ops",
     "split flags",
     "id low bytes",
@@ -64,8 +65,14 @@ impl Streams {
             Record::Moves { start, len, .. } => {
                 s[OPS].push(KIND_MOVES);
                 let ms = &moves[start as usize..(start + len) as usize];
-                let mut nears: Vec<(usize, &Move)> =
-                    ms.iter().filter_map(|m| near.iter().position(|&x| x == m.v).map(|i| (i, m))).collect();
+                // near ones by index, the others (ids ascending: the caller's order) by id
+                let (mut nears, mut fars) = (Vec::new(), Vec::new());
+                for m in ms {
+                    match near.iter().position(|&x| x == m.v) {
+                        Some(i) => nears.push((i, m)),
+                        None => fars.push(m),
+                    }
+                }
                 nears.sort_unstable_by_key(|x| x.0);
                 put_varint(&mut s[COUNTS], ms.len() as u64);
                 put_varint(&mut s[COUNTS], nears.len() as u64);
@@ -75,9 +82,8 @@ impl Streams {
                     prev = i as i64;
                     m.delta.iter().for_each(|&a| put_svarint(&mut s[NEAR_DELTAS], a as i64));
                 }
-                // ids ascending (the caller's order)
                 let mut prev: i64 = -1;
-                for m in ms.iter().filter(|m| !near.contains(&m.v)) {
+                for m in fars {
                     put_varint(&mut s[FAR_GAPS], (m.v as i64 - prev - 1) as u64);
                     prev = m.v as i64;
                     m.delta.iter().for_each(|&a| put_svarint(&mut s[FAR_DELTAS], a as i64));
@@ -235,14 +241,7 @@ impl Fields for V2Fields<'_> {
         let at = hi.offset();
         let mut b = [lo, 0, 0, 0];
         b[1..width].copy_from_slice(hi.bytes(width - 1, what)?);
-        let v = u32::from_le_bytes(b);
-        if v >= count {
-            return Err(DecodeError {
-                offset: at,
-                kind: DecodeErrorKind::OutOfRange { what, value: v as u64, max: count.saturating_sub(1) as u64 },
-            });
-        }
-        Ok(v)
+        id_below(u32::from_le_bytes(b), count, what, at)
     }
 
     fn sel(&mut self) -> Result<u32, DecodeError> {
@@ -251,9 +250,7 @@ impl Fields for V2Fields<'_> {
 
     #[inline]
     fn positions(&mut self, s: &mut Split) -> Result<(), DecodeError> {
-        for a in 0..3 {
-            s.r[a] = self.c[COARSE].svarint("split coarse offset")?;
-        }
+        s.r = self.c[COARSE].svarints(["split coarse offset"; 3])?;
         for a in 0..3 {
             let lo = self.c[RES_LO].u8("split residual")? as u64;
             let hi = self.c[RES_HI].varint_max("split residual", u32::MAX as u64 >> 8)?;
@@ -264,8 +261,7 @@ impl Fields for V2Fields<'_> {
     }
 
     fn dres(&mut self) -> Result<[i32; 3], DecodeError> {
-        let c = &mut self.c[DANGLING];
-        Ok([c.svarint("dangling residual")?, c.svarint("dangling residual")?, c.svarint("dangling residual")?])
+        self.c[DANGLING].svarints(["dangling residual"; 3])
     }
 
     fn batch(
@@ -295,7 +291,7 @@ impl Fields for V2Fields<'_> {
                 return Err(DecodeError { offset: at, kind });
             }
             prev = idx;
-            let delta = [near_d.svarint("move dx")?, near_d.svarint("move dy")?, near_d.svarint("move dz")?];
+            let delta = near_d.svarints(MOVE_OFFSET)?;
             out.push(Move { v: NEAR | idx as u32, delta });
         }
         far_moves(far, Some(far_d), n as usize - m, v, out, bad)?;

@@ -216,9 +216,9 @@ pub fn info(bytes: &[u8], lod: &Lod, name: &str) -> String {
                 }
             }
         };
-        let lens: Vec<(usize, usize)> = STREAM_NAMES.iter().map(|_| (varint(), varint())).collect();
+        let lens: Vec<(usize, usize)> = quadlod::format::STREAM_NAMES.iter().map(|_| (varint(), varint())).collect();
         let mut pos = at;
-        for (name, (n, zl)) in STREAM_NAMES.iter().zip(lens) {
+        for (name, (n, zl)) in quadlod::format::STREAM_NAMES.iter().zip(lens) {
             // (a frame as long as its stream is the stream stored as it is)
             let raw =
                 if zl == n { z[pos..pos + n].to_vec() } else { zstd::bulk::decompress(&z[pos..pos + zl], n).unwrap() };
@@ -229,24 +229,6 @@ pub fn info(bytes: &[u8], lod: &Lod, name: &str) -> String {
     }
     s
 }
-
-/// The streams of a version 2 chunk, in order (spec §8.7).
-const STREAM_NAMES: [&str; 14] = [
-    "ops",
-    "split flags",
-    "id low bytes",
-    "id high bytes",
-    "selectors",
-    "coarse offsets",
-    "residual low bytes",
-    "residual high parts",
-    "dangling residuals",
-    "move counts",
-    "near move gaps",
-    "far move gaps",
-    "near move offsets",
-    "far move offsets",
-];
 
 /// `(kind, payload offset, length)` of each section.
 fn sections_of(bytes: &[u8]) -> Vec<(u32, usize, usize)> {
