@@ -562,21 +562,29 @@ impl Pass {
                 let q = self.faces[self.vfaces[v as usize][f] as usize];
                 let Some(j) = q.iter().position(|&c| c == v) else { continue };
                 for u in [q[(j + 1) % 4], q[(j + 2) % 4], q[(j + 3) % 4]] {
-                    for x in [v, u] {
-                        if short(self, v, u) {
-                            let p = self.view[x as usize];
-                            let delta = self.steps_toward(p, self.quant.quantize(self.truep[x as usize]), s);
-                            if delta != [0; 3] {
-                                self.step_view(x, delta, s);
-                                self.note_dev(x, n);
-                                add_move(t, x, delta);
-                                work.push(x);
-                            }
-                        }
+                    // each end in turn, while the element is still short (it stays so
+                    // unless the first end moved)
+                    if short(self, v, u) && (!self.to_true(v, n, s, t, &mut work) || short(self, v, u)) {
+                        self.to_true(u, n, s, t, &mut work);
                     }
                 }
             }
         }
+    }
+
+    /// Moves `x` by whole steps `s` to the grid point nearest its true position, as a move
+    /// of `t` at level `n` queued on `work`; false if it is there already.
+    fn to_true(&mut self, x: u32, n: u32, s: i64, t: &mut Trans, work: &mut Vec<u32>) -> bool {
+        let p = self.view[x as usize];
+        let delta = self.steps_toward(p, self.quant.quantize(self.truep[x as usize]), s);
+        if delta == [0; 3] {
+            return false;
+        }
+        self.step_view(x, delta, s);
+        self.note_dev(x, n);
+        add_move(t, x, delta);
+        work.push(x);
+        true
     }
 
     fn note_dev(&mut self, v: u32, n: u32) {
