@@ -7,6 +7,7 @@ use quadlod::lod::{Lod, LodStream};
 use quadlod::oplog::{FaceState, OpLog, Record};
 use quadlod::QuadMesh;
 
+mod export;
 mod hostile;
 mod shared;
 mod vectors;

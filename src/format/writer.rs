@@ -564,8 +564,8 @@ impl Pass {
                 for u in [q[(j + 1) % 4], q[(j + 2) % 4], q[(j + 3) % 4]] {
                     // each end in turn, while the element is still short (it stays so
                     // unless the first end moved)
-                    if short(self, v, u) && (!self.to_true(v, n, s, t, &mut work) || short(self, v, u)) {
-                        self.to_true(u, n, s, t, &mut work);
+                    if short(self, v, u) && (!self.move_to_true(v, n, s, t, &mut work) || short(self, v, u)) {
+                        self.move_to_true(u, n, s, t, &mut work);
                     }
                 }
             }
@@ -574,7 +574,7 @@ impl Pass {
 
     /// Moves `x` by whole steps `s` to the grid point nearest its true position, as a move
     /// of `t` at level `n` queued on `work`; false if it is there already.
-    fn to_true(&mut self, x: u32, n: u32, s: i64, t: &mut Trans, work: &mut Vec<u32>) -> bool {
+    fn move_to_true(&mut self, x: u32, n: u32, s: i64, t: &mut Trans, work: &mut Vec<u32>) -> bool {
         let p = self.view[x as usize];
         let delta = self.steps_toward(p, self.quant.quantize(self.truep[x as usize]), s);
         if delta == [0; 3] {

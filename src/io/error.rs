@@ -254,6 +254,12 @@ pub enum WriteErrorKind {
         #[source]
         source: MeshError,
     },
+    /// A GLB level chain cannot be written as asked (see [`super::glb::encode`]).
+    #[error("cannot write the level chain: {detail}")]
+    BadLodChain {
+        /// What is wrong.
+        detail: String,
+    },
     /// A vertex property name cannot be written as a PLY property name.
     #[error("vertex property name {name:?} cannot be written to PLY (empty, whitespace, or x/y/z)")]
     BadPropertyName {

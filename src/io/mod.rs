@@ -1,4 +1,5 @@
-//! Reading and writing mesh files: OBJ, PLY and OFF (read and write), glTF/GLB (read).
+//! Reading and writing mesh files: OBJ, PLY and OFF (read and write), glTF/GLB (read; GLB
+//! triangle meshes and LOD chains are written by [`glb`]).
 //!
 //! Every reader returns a [`PolyMesh`] exactly as stored: polygons keep their arity, vertices
 //! are neither welded nor reordered, and nothing is repaired (that is [`crate::validate()`]'s
@@ -31,10 +32,11 @@
 //! | OBJ | polygons, `l` polylines as edges | yes | `vt`/`vn`/groups ignored, one vertex list |
 //! | PLY | ascii, binary LE/BE | ascii, binary LE | vertex scalars by name, `edge` element |
 //! | OFF | `[ST][C][N]OFF` | yes | `OFF BINARY` is refused |
-//! | glTF/GLB | triangle primitives | no | node transforms applied |
+//! | glTF/GLB | triangle primitives | GLB, triangles ([`glb`]) | node transforms applied; `MSFT_lod` chains written |
 
 mod atomic;
 mod error;
+pub mod glb;
 mod gltf;
 mod obj;
 mod off;

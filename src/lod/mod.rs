@@ -311,6 +311,68 @@ impl Lod {
         self.mesh.corners.as_chunks::<4>().0
     }
 
+    /// The level of `n` quads (clamped into `[base, full]`) as a level of a GLB file
+    /// ([`crate::io::glb`]): its `f32` positions, triangles, quad count and error estimate.
+    /// Moves the reader to that level. The triangles are [`Self::triangles`]' except at a
+    /// vertex of two faces (a doublet, as the full level of a converted triangle mesh can
+    /// have): its two quads are split on their diagonals through it, where the shorter
+    /// diagonals could give both the same triangle, folded.
+    ///
+    /// # Errors
+    /// As [`Self::set_quad_count`].
+    pub fn glb_level(&mut self, n: usize, name: impl Into<String>) -> Result<crate::io::glb::GlbLevel, DecodeError> {
+        let n = n.clamp(self.base_quads(), self.full_quads());
+        self.set_quad_count(n)?;
+        Ok(crate::io::glb::GlbLevel {
+            name: name.into(),
+            positions: self.positions_f32(),
+            triangles: self.triangles_unfolded(),
+            quads: n,
+            error: self.error_at(n),
+        })
+    }
+
+    /// [`Self::triangles`], with each quad at a vertex of two faces split through it (see
+    /// [`Self::glb_level`]).
+    fn triangles_unfolded(&self) -> Vec<[u32; 3]> {
+        let mut faces = vec![0u8; self.vertex_count()];
+        for &v in self.quads().iter().flatten() {
+            faces[v as usize] = faces[v as usize].saturating_add(1);
+        }
+        let mut out = self.triangles();
+        for (f, q) in self.quads().iter().enumerate() {
+            let two = |i: usize| faces[q[i] as usize] == 2;
+            let t = if (two(0) || two(2)) && !(two(1) || two(3)) {
+                [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+            } else if (two(1) || two(3)) && !(two(0) || two(2)) {
+                [[q[0], q[1], q[3]], [q[1], q[2], q[3]]]
+            } else {
+                continue;
+            };
+            out[2 * f] = t[0];
+            out[2 * f + 1] = t[1];
+        }
+        out
+    }
+
+    /// Quad counts of a chain of `lods` levels from the full level down, each about `ratio`
+    /// times the quads of the one before (0.25: half the edge length), stopping at the base;
+    /// distinct and decreasing.
+    #[must_use]
+    pub fn chain_quads(&self, lods: usize, ratio: f64) -> Vec<usize> {
+        let (full, base) = (self.full_quads(), self.base_quads());
+        let mut out: Vec<usize> = Vec::with_capacity(lods);
+        let mut q = full as f64;
+        for _ in 0..lods {
+            let n = (q.round() as usize).clamp(base, full);
+            if out.last() != Some(&n) {
+                out.push(n);
+            }
+            q *= ratio.clamp(0.0, 1.0);
+        }
+        out
+    }
+
     /// A triangle index buffer of the current level: quad `f` gives triangles `2f` and
     /// `2f + 1`, split on its shorter diagonal (ties: the `0-2` diagonal), measured on the
     /// grid positions exactly.

@@ -1,7 +1,8 @@
 //! `quadlod demo` (also what `quadlod` does without a subcommand): the main job on the
 //! embedded default mesh, Keenan Crane's Spot (public domain, see data/README.md): bake it
 //! into a progressive `.qlod` file, print the file's `info`, read a few levels back out of
-//! the file and print their Table 1 metrics, and write those levels and a picture.
+//! the file and print their Table 1 metrics, and write those levels, a picture and a GLB
+//! LOD chain.
 
 use crate::progress::Ctx;
 use anyhow::Context;
@@ -116,5 +117,17 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let png = args.out.join("spot_levels.png");
     img.write_png(&png)?;
     println!("wrote the levels as OBJ and a picture of them to {} ({})", args.out.display(), png.display());
+    // the LOD chain a game engine loads: one GLB, its levels linked by MSFT_lod
+    crate::qlod::export(&crate::qlod::ExportArgs {
+        input: qlod.clone(),
+        output: args.out.join("spot_lods.glb"),
+        lods: 4,
+        ratio: 0.25,
+        quads: None,
+        pixel_error: 1.0,
+        viewport_height: 1080.0,
+        aspect: 16.0 / 9.0,
+        coverage: None,
+    })?;
     Ok(())
 }

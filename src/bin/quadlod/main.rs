@@ -132,6 +132,18 @@ enum Command {
     ///   quadlod extract bunny.qlod --error 0.001 -o bunny.ply
     #[command(verbatim_doc_comment)]
     Extract(qlod::ExtractArgs),
+    /// Write a chain of levels of a .qlod file as one GLB (glTF 2.0), linked by the MSFT_lod
+    /// extension with screen coverages from the levels' error estimates.
+    ///
+    /// Level i gives way to level i + 1 once level i + 1's error estimate shows as at most
+    /// --pixel-error pixels; viewers without MSFT_lod show the finest level.
+    ///
+    /// Examples:
+    ///   quadlod export bunny.qlod -o bunny.glb
+    ///   quadlod export bunny.qlod -o bunny.glb --quads 20000,5000,1000,250
+    ///   quadlod export bunny.qlod -o bunny3k.glb --quads 3000
+    #[command(verbatim_doc_comment)]
+    Export(qlod::ExportArgs),
     /// Print a .qlod file's header, counts, chunk table and size breakdown.
     Info(qlod::InfoArgs),
 }
@@ -184,6 +196,7 @@ fn run(cli: Cli, ctx: progress::Ctx) -> ExitCode {
         Some(Command::Quadrangulate(args)) => quadrangulate::run(&args, &ctx),
         Some(Command::Bake(args)) => qlod::bake(&args, &ctx),
         Some(Command::Extract(args)) => qlod::extract(&args),
+        Some(Command::Export(args)) => qlod::export(&args),
         Some(Command::Info(args)) => qlod::info(&args),
     };
     match result {

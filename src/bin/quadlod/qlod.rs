@@ -1,4 +1,4 @@
-//! `quadlod bake | extract | info`: the progressive `.qlod` format.
+//! `quadlod bake | extract | export | info`: the progressive `.qlod` format.
 
 use crate::load::load_quads;
 use crate::output::{check_distinct, check_output, thousands};
@@ -57,6 +57,39 @@ pub struct ExtractArgs {
     /// Output mesh (.obj, .ply or .off).
     #[arg(short, long)]
     pub output: PathBuf,
+}
+
+/// Arguments of `quadlod export`.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// The .qlod file.
+    pub input: PathBuf,
+    /// Output .glb file (written atomically, never over the input).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Levels of the chain, from the full level down, each about --ratio times the quads of
+    /// the one before (fewer if the base is reached first).
+    #[arg(long, default_value_t = 4, value_name = "K", conflicts_with = "quads")]
+    pub lods: usize,
+    /// Quads of each level against the one before (0.25 halves the edge length).
+    #[arg(long, default_value_t = 0.25, value_name = "R", conflicts_with = "quads")]
+    pub ratio: f64,
+    /// Instead of --lods: the quad counts of the levels (any order; clamped into the file's
+    /// range; one level writes a plain mesh).
+    #[arg(long, value_name = "N,N,..", value_delimiter = ',')]
+    pub quads: Option<Vec<usize>>,
+    /// Screen coverage model: the error a level may show, in pixels ...
+    #[arg(long, default_value_t = 1.0, value_name = "PX")]
+    pub pixel_error: f64,
+    /// ... on a viewport this many pixels high ...
+    #[arg(long, default_value_t = 1080.0, value_name = "H")]
+    pub viewport_height: f64,
+    /// ... with this width / height ratio.
+    #[arg(long, default_value_t = 16.0 / 9.0, value_name = "A")]
+    pub aspect: f64,
+    /// Instead of the model: the screen coverage of each level, decreasing, the last 0.
+    #[arg(long, value_name = "C,C,..", value_delimiter = ',')]
+    pub coverage: Option<Vec<f32>>,
 }
 
 /// Arguments of `quadlod info`.
@@ -141,6 +174,90 @@ pub fn extract(args: &ExtractArgs) -> anyhow::Result<()> {
         thousands(m.vertex_count()),
         lod.error_at(n)
     );
+    Ok(())
+}
+
+/// `quadlod export`.
+pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
+    if !args.output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb")) {
+        bail!("{}: the output extension must be .glb", args.output.display());
+    }
+    check_distinct(&args.input, &args.output)?;
+    for (name, x) in
+        [("--pixel-error", args.pixel_error), ("--viewport-height", args.viewport_height), ("--aspect", args.aspect)]
+    {
+        if !(x.is_finite() && x > 0.0) {
+            bail!("{name} must be a positive number (got {x})");
+        }
+    }
+    if !(args.ratio > 0.0 && args.ratio < 1.0) {
+        bail!("--ratio must be between 0 and 1 (got {})", args.ratio);
+    }
+    let mut lod = Lod::open(&args.input).with_context(|| format!("{}", args.input.display()))?;
+    let mut quads = match &args.quads {
+        Some(q) => q.iter().map(|&n| n.clamp(lod.base_quads(), lod.full_quads())).collect(),
+        None => lod.chain_quads(args.lods.max(1), args.ratio),
+    };
+    quads.sort_unstable_by(|a, b| b.cmp(a));
+    quads.dedup();
+    if quads.is_empty() {
+        bail!("no level to export (--quads is empty)");
+    }
+    let stem = args.input.file_stem().map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
+    let mut levels = Vec::with_capacity(quads.len());
+    for (i, &n) in quads.iter().enumerate() {
+        let l = lod.glb_level(n, format!("{stem}_LOD{i}")).with_context(|| format!("{}", args.input.display()))?;
+        levels.push(l);
+    }
+    let mut coverage = match &args.coverage {
+        Some(c) => c.clone(),
+        None if levels.len() == 1 => Vec::new(),
+        None => {
+            // the bounding sphere of the finest level
+            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            for p in &levels[0].positions {
+                for a in 0..3 {
+                    lo[a] = lo[a].min(p[a] as f64);
+                    hi[a] = hi[a].max(p[a] as f64);
+                }
+            }
+            let radius = 0.5 * (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
+            let errors: Vec<f32> = levels.iter().map(|l| l.error).collect();
+            io::glb::screen_coverage(&errors, radius, args.pixel_error, args.viewport_height, args.aspect)
+        }
+    };
+    if args.coverage.is_none() {
+        // a level whose coverage is not below the one before would never show
+        let mut i = 1;
+        while i < levels.len() {
+            if coverage[i] >= coverage[i - 1] {
+                eprintln!("  (level {} quads dropped: it would never show)", thousands(levels[i].quads));
+                levels.remove(i);
+                coverage.remove(i - 1);
+            } else {
+                i += 1;
+            }
+        }
+        if levels.len() == 1 {
+            coverage.clear();
+        }
+    }
+    io::glb::write(&args.output, &levels, &coverage)?;
+    let size = std::fs::metadata(&args.output).map_or(0, |m| m.len() as usize);
+    let kind =
+        if levels.len() > 1 { format!("{} levels linked by MSFT_lod", levels.len()) } else { "one level".into() };
+    eprintln!("{}: {kind}, {} bytes", args.output.display(), thousands(size));
+    eprintln!("  level  quads    triangles  vertices  error       screen coverage");
+    for (i, l) in levels.iter().enumerate() {
+        eprintln!(
+            "  {i:5}  {:>7}  {:>9}  {:>8}  {:.3e}  {}",
+            thousands(l.quads),
+            thousands(l.triangles.len()),
+            thousands(l.positions.len()),
+            l.error,
+            coverage.get(i).map_or("-".into(), |c| format!("{c:.3e}"))
+        );
+    }
     Ok(())
 }
 

@@ -1,0 +1,364 @@
+//! glTF 2.0 binary (GLB) output: one triangle mesh, or a chain of levels of detail in one
+//! file through the `MSFT_lod` extension.
+//!
+//! The file holds, per level, one mesh of one indexed triangle primitive (`POSITION` as
+//! `f32` with its bounds, `NORMAL` as area-weighted unit vertex normals, indices as `u16`
+//! when the level has fewer than 65,535 vertices, else `u32`) and one node. In a chain the
+//! finest level's node is the scene's root and lists the others, finest first, in its
+//! `MSFT_lod` extension; its `extras.MSFT_screencoverage` holds one screen coverage per
+//! level, decreasing, the last 0: level `i` is shown while the object covers at least
+//! `coverage[i]` of the screen (as Babylon.js reads it). The extension is used, not
+//! required, so a viewer without it shows the finest level. Each level's node also carries
+//! `extras` `{"quads", "vertices", "error"}`.
+//!
+//! # Why hand-written
+//! The `gltf` crate's JSON types do not model `MSFT_lod` or extras without pulling in its
+//! whole serialization feature set; the document here is small, and is built with
+//! `serde_json` and checked by reading it back with the `gltf` crate in the tests (and
+//! with the Khronos validator, see the closing notes).
+
+use super::error::WriteErrorKind;
+use crate::MeshError;
+use serde_json::{json, Value};
+
+/// One level of a GLB file: a triangle mesh and what it stands for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GlbLevel {
+    /// Name of the level's mesh and node.
+    pub name: String,
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Triangles, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+    /// Quads of the level (informative, in the node's `extras`).
+    pub quads: usize,
+    /// The level's geometric error estimate in model units (informative, in the node's
+    /// `extras`).
+    pub error: f32,
+}
+
+/// `ARRAY_BUFFER` and `ELEMENT_ARRAY_BUFFER`.
+const TARGET_VERTICES: u32 = 34962;
+const TARGET_INDICES: u32 = 34963;
+/// `FLOAT`, `UNSIGNED_SHORT`, `UNSIGNED_INT`.
+const FLOAT: u32 = 5126;
+const U16: u32 = 5123;
+const U32: u32 = 5125;
+
+/// Encodes `levels` as a GLB file. With one level it is a plain mesh (`coverage` must then
+/// be empty); with more, an `MSFT_lod` chain, finest first, with one screen coverage per
+/// level in `coverage`, each in `[0, 1]`, strictly decreasing, the last 0 (see the module
+/// docs). O(total size).
+///
+/// # Errors
+/// [`WriteErrorKind::InvalidMesh`] if a level has no triangle, a non-finite position or an
+/// index past its vertices; [`WriteErrorKind::BadLodChain`] for no level, a coverage list
+/// of the wrong length or shape, or a file past the GLB limit of 4 GiB.
+pub fn encode(levels: &[GlbLevel], coverage: &[f32]) -> Result<Vec<u8>, WriteErrorKind> {
+    let bad = |detail: String| WriteErrorKind::BadLodChain { detail };
+    if levels.is_empty() {
+        return Err(bad("no level".into()));
+    }
+    check_coverage(levels.len(), coverage).map_err(bad)?;
+    let mut bin: Vec<u8> = Vec::new();
+    let (mut views, mut accessors, mut meshes, mut nodes) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for (i, l) in levels.iter().enumerate() {
+        check_level(l)?;
+        let mut view = |bin: &mut Vec<u8>, bytes: &[u8], target: u32| {
+            // every view starts 4-aligned (the largest component here is 4 bytes)
+            while !bin.len().is_multiple_of(4) {
+                bin.push(0);
+            }
+            views.push(json!({"buffer": 0, "byteOffset": bin.len(), "byteLength": bytes.len(), "target": target}));
+            bin.extend_from_slice(bytes);
+            views.len() - 1
+        };
+        let (lo, hi) = bounds(&l.positions);
+        let pos: Vec<u8> = l.positions.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let pv = view(&mut bin, &pos, TARGET_VERTICES);
+        let nrm: Vec<u8> = normals(l).iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
+        let nv = view(&mut bin, &nrm, TARGET_VERTICES);
+        // (u16 indices stop below 65,535, which some APIs read as a primitive restart)
+        let (idx, kind): (Vec<u8>, u32) = if l.positions.len() < 65_535 {
+            (l.triangles.iter().flatten().flat_map(|&v| (v as u16).to_le_bytes()).collect(), U16)
+        } else {
+            (l.triangles.iter().flatten().flat_map(|&v| v.to_le_bytes()).collect(), U32)
+        };
+        let iv = view(&mut bin, &idx, TARGET_INDICES);
+        let a = accessors.len();
+        let count = l.positions.len();
+        accessors.push(json!({"bufferView": pv, "componentType": FLOAT, "count": count, "type": "VEC3",
+            "min": lo, "max": hi}));
+        accessors.push(json!({"bufferView": nv, "componentType": FLOAT, "count": count, "type": "VEC3"}));
+        accessors.push(json!({"bufferView": iv, "componentType": kind, "count": 3 * l.triangles.len(),
+            "type": "SCALAR"}));
+        meshes.push(json!({"name": l.name, "primitives": [{
+            "attributes": {"POSITION": a, "NORMAL": a + 1}, "indices": a + 2, "material": 0, "mode": 4}]}));
+        nodes.push(json!({"name": l.name, "mesh": i,
+            "extras": {"quads": l.quads, "vertices": count, "error": l.error}}));
+    }
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let mut doc = json!({
+        "asset": {"version": "2.0", "generator": concat!("quadlod ", env!("CARGO_PKG_VERSION"))},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": nodes,
+        "meshes": meshes,
+        "materials": [{"name": "quadlod", "pbrMetallicRoughness": {
+            "baseColorFactor": [0.8, 0.8, 0.8, 1.0], "metallicFactor": 0.0, "roughnessFactor": 0.7}}],
+        "accessors": accessors,
+        "bufferViews": views,
+        "buffers": [{"byteLength": bin.len()}],
+    });
+    if levels.len() > 1 {
+        let root = &mut doc["nodes"][0];
+        root["extensions"] = json!({"MSFT_lod": {"ids": (1..levels.len()).collect::<Vec<_>>()}});
+        root["extras"]["MSFT_screencoverage"] = json!(coverage);
+        doc["extensionsUsed"] = json!(["MSFT_lod"]);
+    }
+    container(&doc, &bin).ok_or_else(|| bad("the file would pass the GLB limit of 4 GiB".into()))
+}
+
+/// Writes `levels` as a GLB file at `path` atomically (see [`encode`] and
+/// [`super::write_atomic`]).
+///
+/// # Errors
+/// Those of [`encode`], with the path; [`WriteErrorKind::Io`] if the file cannot be
+/// written (the target is then unchanged).
+pub fn write(
+    path: impl AsRef<std::path::Path>,
+    levels: &[GlbLevel],
+    coverage: &[f32],
+) -> Result<(), super::WriteError> {
+    let path = path.as_ref();
+    let err = |kind| super::WriteError { path: path.to_path_buf(), kind };
+    let bytes = encode(levels, coverage).map_err(err)?;
+    super::write_atomic(path, |w: &mut dyn std::io::Write| w.write_all(&bytes))
+        .map_err(|source| err(WriteErrorKind::Io { source }))
+}
+
+/// Screen coverages for a chain of levels with error estimates `errors` (finest first, in
+/// model units), for an object whose bounding sphere has radius `radius`: level `i` gives
+/// way to level `i + 1` once level `i + 1`'s error shows as at most `pixel_error` pixels on
+/// a viewport `viewport_height` pixels high with aspect ratio `aspect` (width / height).
+///
+/// The model: a sphere of radius `R` spanning `d` pixels shows a length `e` as `e d / (2R)`
+/// pixels, and covers `c = pi d^2 / (4 aspect H^2)` of the viewport's area. So an error `e`
+/// stays under `p` pixels while `c <= pi R^2 p^2 / (aspect H^2 e^2)`; that bound for level
+/// `i + 1` is `coverage[i]`, clamped to 1, and the last coverage is 0. A level whose error
+/// is 0 never gives way.
+#[must_use]
+pub fn screen_coverage(errors: &[f32], radius: f64, pixel_error: f64, viewport_height: f64, aspect: f64) -> Vec<f32> {
+    let mut out: Vec<f32> = errors
+        .iter()
+        .skip(1)
+        .map(|&e| {
+            let e = e as f64;
+            if e <= 0.0 {
+                return 1.0;
+            }
+            let c = std::f64::consts::PI * (radius * pixel_error).powi(2) / (aspect * (viewport_height * e).powi(2));
+            c.clamp(0.0, 1.0) as f32
+        })
+        .collect();
+    if !errors.is_empty() {
+        out.push(0.0);
+    }
+    out
+}
+
+fn check_coverage(levels: usize, coverage: &[f32]) -> Result<(), String> {
+    if levels == 1 {
+        return if coverage.is_empty() { Ok(()) } else { Err("a single level takes no screen coverage".into()) };
+    }
+    if coverage.len() != levels {
+        return Err(format!("{} screen coverages for {levels} levels (one per level is needed)", coverage.len()));
+    }
+    if let Some(c) = coverage.iter().find(|c| !(0.0..=1.0).contains(*c)) {
+        return Err(format!("screen coverage {c} is not in [0, 1]"));
+    }
+    if let Some(w) = coverage.windows(2).position(|w| w[1] >= w[0]) {
+        return Err(format!(
+            "screen coverages must decrease: {} is followed by {} (level {})",
+            coverage[w],
+            coverage[w + 1],
+            w + 1
+        ));
+    }
+    if coverage[levels - 1] != 0.0 {
+        return Err("the last screen coverage must be 0 (the coarsest level is never hidden)".into());
+    }
+    Ok(())
+}
+
+fn check_level(l: &GlbLevel) -> Result<(), WriteErrorKind> {
+    let invalid = |source| WriteErrorKind::InvalidMesh { source };
+    let nv = l.positions.len();
+    if l.triangles.is_empty() {
+        return Err(invalid(MeshError::Empty { vertices: nv, faces: 0 }));
+    }
+    if let Some((vertex, p)) = l.positions.iter().enumerate().find(|(_, p)| p.iter().any(|x| !x.is_finite())) {
+        let value = *p.iter().find(|x| !x.is_finite()).unwrap_or(&f32::NAN) as f64;
+        return Err(invalid(MeshError::NonFiniteCoordinate { vertex: vertex as u32, value }));
+    }
+    for (f, t) in l.triangles.iter().enumerate() {
+        if let Some(&index) = t.iter().find(|&&v| v as usize >= nv) {
+            return Err(invalid(MeshError::IndexOutOfRange { face: f as u32, index, vertex_count: nv }));
+        }
+    }
+    Ok(())
+}
+
+fn bounds(p: &[[f32; 3]]) -> ([f32; 3], [f32; 3]) {
+    let (mut lo, mut hi) = ([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]);
+    for q in p {
+        for a in 0..3 {
+            lo[a] = lo[a].min(q[a]);
+            hi[a] = hi[a].max(q[a]);
+        }
+    }
+    (lo, hi)
+}
+
+/// Area-weighted unit vertex normals (the sum of the cross products of a vertex's
+/// triangles; for a quad split on a diagonal, the two add up to the cross product of the
+/// quad's diagonals whichever way it is split). A vertex whose sum vanishes gets +Z.
+fn normals(l: &GlbLevel) -> Vec<[f32; 3]> {
+    let p = |v: u32| {
+        let q = l.positions[v as usize];
+        glam::DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64)
+    };
+    let mut n = vec![glam::DVec3::ZERO; l.positions.len()];
+    for t in &l.triangles {
+        let c = (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0]));
+        for &v in t {
+            n[v as usize] += c;
+        }
+    }
+    n.iter()
+        .map(|v| {
+            let u = v.normalize_or_zero();
+            if u == glam::DVec3::ZERO {
+                [0.0, 0.0, 1.0]
+            } else {
+                [u.x as f32, u.y as f32, u.z as f32]
+            }
+        })
+        .collect()
+}
+
+/// The GLB container: header, JSON chunk (space-padded), BIN chunk (zero-padded); `None`
+/// past 4 GiB.
+fn container(doc: &Value, bin: &[u8]) -> Option<Vec<u8>> {
+    let mut json = serde_json::to_vec(doc).ok()?;
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let total32 = u32::try_from(total).ok()?;
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&total32.to_le_bytes());
+    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&json);
+    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"BIN\0");
+    out.extend_from_slice(bin);
+    Some(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn square(name: &str) -> GlbLevel {
+        GlbLevel {
+            name: name.into(),
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+            triangles: vec![[0, 1, 2], [0, 2, 3]],
+            quads: 1,
+            error: 0.0,
+        }
+    }
+
+    #[test]
+    fn coverage_lists_are_checked() {
+        let two = [square("a"), square("b")];
+        assert!(encode(&two, &[0.5, 0.0]).is_ok());
+        for bad in [&[0.5][..], &[0.5, 0.1], &[0.0, 0.0], &[0.2, 0.5, 0.0], &[1.5, 0.0], &[f32::NAN, 0.0]] {
+            assert!(matches!(encode(&two, bad), Err(WriteErrorKind::BadLodChain { .. })), "{bad:?}");
+        }
+        assert!(matches!(encode(&[square("a")], &[0.0]), Err(WriteErrorKind::BadLodChain { .. })));
+        assert!(matches!(encode(&[], &[]), Err(WriteErrorKind::BadLodChain { .. })));
+    }
+
+    #[test]
+    fn bad_levels_are_refused() {
+        let mut l = square("a");
+        l.triangles[1][2] = 4;
+        assert!(matches!(
+            encode(&[l], &[]),
+            Err(WriteErrorKind::InvalidMesh { source: MeshError::IndexOutOfRange { face: 1, index: 4, .. } })
+        ));
+        let mut l = square("a");
+        l.positions[2][1] = f32::NAN;
+        assert!(matches!(
+            encode(&[l], &[]),
+            Err(WriteErrorKind::InvalidMesh { source: MeshError::NonFiniteCoordinate { vertex: 2, .. } })
+        ));
+        let mut l = square("a");
+        l.triangles.clear();
+        assert!(matches!(encode(&[l], &[]), Err(WriteErrorKind::InvalidMesh { .. })));
+    }
+
+    #[test]
+    fn coverage_follows_the_pixel_model() {
+        // R = 1, 1 px on a square 100 px viewport: an error of 0.01 shows as 1 px when the
+        // sphere spans 200 px, covering pi * 200^2 / 4 / 100^2 = pi of the screen (clamped)
+        let c = screen_coverage(&[0.0, 0.01, 0.1], 1.0, 1.0, 100.0, 1.0);
+        assert_eq!(c.len(), 3);
+        assert_eq!(c[0], 1.0);
+        // an error of 0.1 shows as 1 px at 20 px: pi * 20^2 / 4 / 100^2
+        assert!((c[1] as f64 - std::f64::consts::PI * 0.01).abs() < 1e-6, "{c:?}");
+        assert_eq!(c[2], 0.0);
+        assert!(screen_coverage(&[], 1.0, 1.0, 100.0, 1.0).is_empty());
+    }
+
+    /// Indices are `u16` below 65,535 vertices, else `u32`, and read back the same.
+    #[test]
+    fn index_width_follows_the_vertex_count() {
+        use gltf::accessor::DataType;
+        for (nv, want) in [(65_534u32, DataType::U16), (65_535, DataType::U32)] {
+            let l = GlbLevel {
+                name: "fan".into(),
+                positions: (0..nv).map(|i| [i as f32, (i % 7) as f32, (i % 3) as f32]).collect(),
+                triangles: (1..nv - 1).map(|i| [0, i, i + 1]).collect(),
+                quads: 0,
+                error: 0.0,
+            };
+            let bytes = encode(std::slice::from_ref(&l), &[]).unwrap();
+            let g = gltf::Gltf::from_slice(&bytes).unwrap();
+            let blob = g.blob.as_deref().unwrap();
+            let prim = g.meshes().next().unwrap().primitives().next().unwrap();
+            let acc = prim.indices().unwrap();
+            assert_eq!(acc.data_type(), want, "{nv} vertices");
+            assert_eq!(acc.view().unwrap().offset() % 4, 0);
+            let r = prim.reader(|_| Some(blob));
+            let idx: Vec<u32> = r.read_indices().unwrap().into_u32().collect();
+            assert_eq!(idx, l.triangles.iter().flatten().copied().collect::<Vec<_>>());
+            let pos: Vec<[f32; 3]> = r.read_positions().unwrap().collect();
+            assert_eq!(pos, l.positions);
+            assert_eq!((acc.count(), bytes.len() % 4), (3 * (nv as usize - 2), 0));
+        }
+    }
+
+    #[test]
+    fn normals_are_unit_and_face_out() {
+        let n = normals(&square("a"));
+        assert!(n.iter().all(|v| *v == [0.0, 0.0, 1.0]), "{n:?}");
+    }
+}
