@@ -2,8 +2,9 @@
 //! mutations, the shared real meshes, and the `convert` command.
 
 use crate::common::shared_meshes;
+use glam::DVec3;
 use proptest::prelude::*;
-use quadlod::io::{self, Format, PlyEncoding, Precision, ReadErrorKind, WriteOptions};
+use quadlod::io::{self, Format, PlyEncoding, Precision, ReadErrorKind, WriteErrorKind, WriteOptions};
 use quadlod::{validate, MeshError, PolyMesh, RepairOptions};
 use std::path::{Path, PathBuf};
 
@@ -303,7 +304,7 @@ fn write_mesh_picks_the_format_from_the_extension_and_replaces_atomically() {
         let back = io::read_mesh(&p).unwrap();
         assert_eq!(back.corners, m.corners, "{ext}");
     }
-    let e = io::write_mesh(dir.join("out.glb"), &m, &WriteOptions::default()).unwrap_err();
+    let e = io::write_mesh(dir.join("out.gltf"), &m, &WriteOptions::default()).unwrap_err();
     assert!(matches!(e.kind, io::WriteErrorKind::UnknownExtension { .. }), "{e}");
     let mut bad = m.clone();
     bad.corners[0] = 99;
@@ -494,7 +495,7 @@ fn convert_writes_repairs_reports_and_refuses_bad_input() {
     // unknown output format
     let (code, err) = quadlod(&[&s("convert"), &os(&input), &os(&dir.join("x.stl"))]);
     assert_eq!(code, 1);
-    assert!(err.contains("obj, ply or off"), "{err}");
+    assert!(err.contains("obj, ply, off or glb"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -543,4 +544,43 @@ fn a_closed_stdout_is_not_a_failure() {
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success() && stderr.is_empty(), "{:?}: {stderr}", out.status);
+}
+
+/// GLB output keeps the mesh as triangles: triangles as they are, quads on their shorter
+/// diagonal, larger polygons fanned; positions rounded to `f32`; it reads back to exactly
+/// that.
+#[test]
+fn glb_output_is_the_mesh_triangulated() {
+    let mut m = PolyMesh::new();
+    m.positions = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(2.0, 0.0, 0.0),
+        DVec3::new(2.0, 1.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.1),
+        DVec3::new(3.0, 0.5, 0.0),
+        DVec3::new(1.0, 2.0, 0.0),
+        DVec3::new(0.1, 1.0 / 3.0, 0.0),
+    ];
+    m.push_face(&[0, 1, 2, 3]); // diagonals 0-2 (5) and 1-3 (5.01): 0-2
+    m.push_face(&[1, 4, 2]);
+    m.push_face(&[3, 2, 5, 6, 0]);
+    let dir = std::env::temp_dir().join(format!("quadlod-glb-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("m.glb");
+    io::write_mesh(&path, &m, &WriteOptions::default()).unwrap();
+    let back = io::read_mesh(&path).unwrap();
+    let tris: Vec<&[u32]> = back.faces().collect();
+    assert_eq!(tris, [&[0, 1, 2][..], &[0, 2, 3], &[1, 4, 2], &[3, 2, 5], &[3, 5, 6], &[3, 6, 0]]);
+    let want: Vec<DVec3> = m.positions.iter().map(|p| p.as_vec3().as_dvec3()).collect();
+    assert_eq!(back.positions, want);
+    assert_ne!(back.positions[6], m.positions[6], "rounded to f32");
+    // faces of fewer than three corners cannot be written; nothing is
+    let mut bad = m.clone();
+    bad.push_face(&[0, 1]);
+    let out = dir.join("bad.glb");
+    let e = io::write_mesh(&out, &bad, &WriteOptions::default()).unwrap_err();
+    assert!(matches!(e.kind, WriteErrorKind::InvalidMesh { .. }), "{e}");
+    assert!(e.to_string().contains("bad.glb"), "{e}");
+    assert!(!out.exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -241,7 +241,7 @@ pub enum WriteErrorKind {
         source: std::io::Error,
     },
     /// The file name has no extension this library writes.
-    #[error("unknown or unwritable mesh file extension {extension:?} (expected obj, ply or off)")]
+    #[error("unknown or unwritable mesh file extension {extension:?} (expected obj, ply, off or glb)")]
     UnknownExtension {
         /// The extension found (empty if none).
         extension: String,

@@ -37,6 +37,61 @@ pub struct GlbLevel {
     pub error: f32,
 }
 
+/// A polygon mesh as one GLB level (what [`super::write_mesh`] writes for `.glb`):
+/// positions rounded to `f32`, triangles kept, quads split on their shorter diagonal (ties:
+/// `0-2`) except at a vertex of two faces, where they are split through it (see
+/// [`split_quads`]), larger polygons fanned from their first corner. Explicit edges and vertex
+/// scalars are not kept.
+pub(crate) fn poly_level(mesh: &crate::PolyMesh, name: &str) -> GlbLevel {
+    let two = faces_per_vertex(mesh.positions.len(), mesh.faces());
+    let mut triangles = Vec::with_capacity(mesh.corners.len());
+    for c in mesh.faces() {
+        match *c {
+            [a, b, d] => triangles.push([a, b, d]),
+            [a, b, d, e] => {
+                let p = |v: u32| mesh.positions[v as usize];
+                let q = [a, b, d, e];
+                triangles.extend(split_quads(q, p(a).distance_squared(p(d)) <= p(b).distance_squared(p(e)), &two));
+            }
+            _ => triangles.extend((1..c.len().saturating_sub(1)).map(|i| [c[0], c[i], c[i + 1]])),
+        }
+    }
+    GlbLevel {
+        name: name.into(),
+        positions: mesh.positions.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect(),
+        triangles,
+        quads: mesh.faces().filter(|f| f.len() == 4).count(),
+        error: 0.0,
+    }
+}
+
+/// For each vertex, whether exactly two faces hold it.
+pub(crate) fn faces_per_vertex<'a>(vertices: usize, faces: impl Iterator<Item = &'a [u32]>) -> Vec<bool> {
+    let mut n = vec![0u8; vertices];
+    for f in faces {
+        for &v in f {
+            if let Some(x) = n.get_mut(v as usize) {
+                *x = x.saturating_add(1);
+            }
+        }
+    }
+    n.into_iter().map(|x| x == 2).collect()
+}
+
+/// The two triangles of quad `q`: on the diagonal through a corner that is a vertex of two
+/// faces (`two`; a doublet, whose two quads' shorter diagonals can be one edge and give one
+/// triangle twice, folded), else on `0-2` if `on02`, else on `1-3`.
+pub(crate) fn split_quads(q: [u32; 4], on02: bool, two: &[bool]) -> [[u32; 3]; 2] {
+    let t = |i: usize| two.get(q[i] as usize).copied().unwrap_or(false);
+    let (at02, at13) = (t(0) || t(2), t(1) || t(3));
+    let on02 = if at02 != at13 { at02 } else { on02 };
+    if on02 {
+        [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+    } else {
+        [[q[0], q[1], q[3]], [q[1], q[2], q[3]]]
+    }
+}
+
 /// `ARRAY_BUFFER` and `ELEMENT_ARRAY_BUFFER`.
 const TARGET_VERTICES: u32 = 34962;
 const TARGET_INDICES: u32 = 34963;

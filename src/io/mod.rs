@@ -8,7 +8,8 @@
 //! used to allocate before it has been checked against the bytes left. NaN and infinite
 //! coordinates are read errors.
 //!
-//! Writers produce files that read back to the same mesh: coordinates are written as the
+//! Writers of OBJ, PLY and OFF produce files that read back to the same mesh (GLB output
+//! triangulates and rounds to `f32`): coordinates are written as the
 //! shortest decimal text that parses back to the same `f64` (or `f32`, see [`Precision`]),
 //! binary PLY stores them bit for bit. [`write_mesh`] writes through [`write_atomic`], so a
 //! failed write leaves the old file in place.
@@ -32,7 +33,7 @@
 //! | OBJ | polygons, `l` polylines as edges | yes | `vt`/`vn`/groups ignored, one vertex list |
 //! | PLY | ascii, binary LE/BE | ascii, binary LE | vertex scalars by name, `edge` element |
 //! | OFF | `[ST][C][N]OFF` | yes | `OFF BINARY` is refused |
-//! | glTF/GLB | triangle primitives | GLB, triangles ([`glb`]) | node transforms applied; `MSFT_lod` chains written |
+//! | glTF/GLB | triangle primitives | GLB: triangles, `f32` ([`glb`]) | node transforms applied; `MSFT_lod` LOD chains written |
 
 mod atomic;
 mod error;
@@ -98,10 +99,11 @@ impl Format {
         }
     }
 
-    /// True if [`write_mesh`] can write this format (glTF output is a separate exporter).
+    /// True if [`write_mesh`] can write this format (all but `.gltf`: glTF is written as
+    /// `.glb`).
     #[must_use]
     pub fn is_writable(self) -> bool {
-        matches!(self, Format::Obj | Format::Ply | Format::Off)
+        matches!(self, Format::Obj | Format::Ply | Format::Off | Format::Glb)
     }
 }
 
@@ -222,10 +224,11 @@ fn read_with_base(bytes: &[u8], format: Format, base: Option<&Path>) -> Result<P
 }
 
 /// Writes `mesh` to `path` atomically (see [`write_atomic`]); the format comes from the
-/// extension (`obj`, `ply`, `off`, case-insensitive).
+/// extension (`obj`, `ply`, `off`, `glb`, case-insensitive).
 ///
 /// OBJ keeps positions, faces and edges (as `l` lines); OFF keeps positions and faces; PLY
-/// keeps everything, vertex scalars included. O(mesh size).
+/// keeps everything, vertex scalars included. GLB (glTF has no quads) keeps triangles, with
+/// positions rounded to `f32`: see [`glb`]. O(mesh size).
 ///
 /// # Errors
 /// [`WriteErrorKind::UnknownExtension`] for other extensions;
@@ -241,8 +244,21 @@ pub fn write_mesh(path: impl AsRef<Path>, mesh: &PolyMesh, options: &WriteOption
         })
     })?;
     check_writable(mesh, format).map_err(err)?;
-    write_atomic(path, |w: &mut dyn Write| write_unchecked(w, mesh, format, options))
-        .map_err(|source| err(WriteErrorKind::Io { source }))
+    let glb = glb_bytes(mesh, format, path).map_err(err)?;
+    write_atomic(path, |w: &mut dyn Write| match &glb {
+        Some(b) => w.write_all(b),
+        None => write_unchecked(w, mesh, format, options),
+    })
+    .map_err(|source| err(WriteErrorKind::Io { source }))
+}
+
+/// The GLB file of `mesh` when `format` is GLB (named after `path`'s stem).
+fn glb_bytes(mesh: &PolyMesh, format: Format, path: &Path) -> Result<Option<Vec<u8>>, WriteErrorKind> {
+    if format != Format::Glb {
+        return Ok(None);
+    }
+    let name = path.file_stem().map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
+    glb::encode(&[glb::poly_level(mesh, &name)], &[]).map(Some)
 }
 
 /// Writes `mesh` in `format` to any writer (not atomic; use [`write_mesh`] for files).
@@ -264,7 +280,11 @@ pub fn write_mesh_to(
         return Err(WriteErrorKind::UnknownExtension { extension: format.extension().into() });
     }
     check_writable(mesh, format)?;
-    write_unchecked(w, mesh, format, options).map_err(|source| WriteErrorKind::Io { source })
+    match glb_bytes(mesh, format, Path::new("mesh"))? {
+        Some(b) => w.write_all(&b),
+        None => write_unchecked(w, mesh, format, options),
+    }
+    .map_err(|source| WriteErrorKind::Io { source })
 }
 
 fn write_unchecked(w: &mut dyn Write, mesh: &PolyMesh, format: Format, options: &WriteOptions) -> std::io::Result<()> {
@@ -292,8 +312,8 @@ pub(crate) fn check_writable(mesh: &PolyMesh, format: Format) -> Result<(), Writ
         if let Some(&index) = face.iter().find(|&&v| v as usize >= nv) {
             return Err(invalid(MeshError::IndexOutOfRange { face: f as u32, index, vertex_count: nv }));
         }
-        if face.is_empty() && format == Format::Obj {
-            return Err(invalid(MeshError::TooFewCorners { face: f as u32, arity: 0 }));
+        if face.is_empty() && format == Format::Obj || face.len() < 3 && format == Format::Glb {
+            return Err(invalid(MeshError::TooFewCorners { face: f as u32, arity: face.len() }));
         }
     }
     crate::validate::check_values(mesh).map_err(invalid)?;

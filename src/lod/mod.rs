@@ -335,24 +335,12 @@ impl Lod {
     /// [`Self::triangles`], with each quad at a vertex of two faces split through it (see
     /// [`Self::glb_level`]).
     fn triangles_unfolded(&self) -> Vec<[u32; 3]> {
-        let mut faces = vec![0u8; self.vertex_count()];
-        for &v in self.quads().iter().flatten() {
-            faces[v as usize] = faces[v as usize].saturating_add(1);
-        }
-        let mut out = self.triangles();
-        for (f, q) in self.quads().iter().enumerate() {
-            let two = |i: usize| faces[q[i] as usize] == 2;
-            let t = if (two(0) || two(2)) && !(two(1) || two(3)) {
-                [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
-            } else if (two(1) || two(3)) && !(two(0) || two(2)) {
-                [[q[0], q[1], q[3]], [q[1], q[2], q[3]]]
-            } else {
-                continue;
-            };
-            out[2 * f] = t[0];
-            out[2 * f + 1] = t[1];
-        }
-        out
+        let two = crate::io::glb::faces_per_vertex(self.vertex_count(), self.quads().iter().map(|q| &q[..]));
+        self.triangles()
+            .chunks_exact(2)
+            .zip(self.quads())
+            .flat_map(|(t, &q)| crate::io::glb::split_quads(q, t[0] == [q[0], q[1], q[2]], &two))
+            .collect()
     }
 
     /// Quad counts of a chain of `lods` levels from the full level down, each about `ratio`

@@ -14,7 +14,8 @@ use std::path::PathBuf;
 pub struct Args {
     /// Input mesh: .obj, .ply, .off, .gltf or .glb.
     pub input: PathBuf,
-    /// Output mesh: .obj, .ply or .off (written atomically; never the input file).
+    /// Output mesh: .obj, .ply, .off or .glb (triangles; written atomically; never the input
+    /// file).
     pub output: PathBuf,
     /// Write PLY as ASCII instead of binary little-endian.
     #[arg(long)]
@@ -38,11 +39,14 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     io::write_mesh(&args.output, &mesh, &options).context("conversion failed")?;
     if !ctx.quiet {
         let kind = if checked.mesh.arity() == 4 { "quads" } else { "triangles" };
+        // glTF has no quads: a GLB holds each split in two
+        let glb = io::Format::from_path(&args.output) == Some(io::Format::Glb) && checked.mesh.arity() == 4;
         eprintln!(
-            "wrote {}: {} vertices, {} {kind}",
+            "wrote {}: {} vertices, {} {kind}{}",
             args.output.display(),
             thousands(mesh.vertex_count()),
-            thousands(mesh.face_count())
+            thousands(mesh.face_count()),
+            if glb { format!(" (as {} triangles)", thousands(2 * mesh.face_count())) } else { String::new() }
         );
     }
     Ok(())

@@ -65,7 +65,7 @@ enum Command {
     ///   quadlod stats out.obj -r bunny.obj --json > stats.json
     #[command(verbatim_doc_comment)]
     Stats(stats::StatsArgs),
-    /// Convert a mesh to OBJ, PLY or OFF, validating and repairing it on the way.
+    /// Convert a mesh to OBJ, PLY, OFF or GLB, validating and repairing it on the way.
     ///
     /// Reads OBJ, PLY, OFF, glTF or GLB; merges duplicate vertices, drops degenerate,
     /// duplicate and unused elements, fixes orientation and splits non-manifold elements

@@ -20,7 +20,7 @@ pub fn resolved(p: &Path) -> Option<PathBuf> {
 /// Fails unless `output` has a writable mesh extension and is not the input file.
 pub fn check_output(input: &Path, output: &Path) -> anyhow::Result<()> {
     if Format::from_path(output).is_none_or(|f| !f.is_writable()) {
-        bail!("cannot write {}: the output extension must be obj, ply or off", output.display());
+        bail!("cannot write {}: the output extension must be obj, ply, off or glb", output.display());
     }
     check_distinct(input, output)
 }

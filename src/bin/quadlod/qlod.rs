@@ -54,7 +54,7 @@ pub struct ExtractArgs {
     /// units).
     #[arg(long, value_name = "E")]
     pub error: Option<f32>,
-    /// Output mesh (.obj, .ply or .off).
+    /// Output mesh (.obj, .ply or .off; .glb stores it as triangles, see also `quadlod export`).
     #[arg(short, long)]
     pub output: PathBuf,
 }

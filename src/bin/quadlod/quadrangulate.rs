@@ -17,7 +17,8 @@ use std::time::Instant;
 pub struct Args {
     /// Input triangle mesh (.obj, .ply, .off, .gltf, .glb); polygons are triangulated first.
     pub input: PathBuf,
-    /// Output quad mesh (.obj, .ply or .off; written atomically, never over the input).
+    /// Output quad mesh (.obj, .ply or .off; .glb stores it as triangles; written atomically,
+    /// never over the input).
     pub output: PathBuf,
     /// Triangles one augmenting-path search of step 1 may visit; 0 gives the paper's
     /// method exactly (greedy pairing, then everything left crawls).

@@ -18,7 +18,8 @@ pub struct Args {
     /// Input mesh (.obj, .ply, .off, .gltf, .glb): a pure quad mesh, or a triangle mesh (or
     /// mixed polygons, triangulated) that is converted to quads first (paper Sec. 6).
     pub input: PathBuf,
-    /// Output quad mesh (.obj, .ply or .off; written atomically, never over the input).
+    /// Output quad mesh (.obj, .ply or .off; .glb stores it as triangles; written atomically,
+    /// never over the input).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Stop at this many quads.
