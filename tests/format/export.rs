@@ -118,6 +118,22 @@ fn an_exported_chain_is_the_levels_linked_by_msft_lod() {
     assert_eq!(back.face_count(), 2 * full);
 }
 
+/// A mesh input is baked first, as `quadlod bake` would: the same file results.
+#[test]
+fn a_mesh_input_is_baked_first() {
+    let dir = Dir::new("mesh");
+    let m0 = common::wavy(10, 0.5);
+    let file = baked(&dir, &m0);
+    let obj = dir.join("m.obj");
+    io::write_mesh(&obj, &m0.to_poly(), &Default::default()).unwrap();
+    let (a, b) = (dir.join("a.glb"), dir.join("b.glb"));
+    for (input, out) in [(&file, &a), (&obj, &b)] {
+        let (code, err) = quadlod(&args(&[&"-q", &"export", input, &"-o", out]));
+        assert_eq!(code, 0, "{err}");
+    }
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+}
+
 #[test]
 fn the_default_chain_quarters_the_quads_and_one_level_is_a_plain_mesh() {
     let dir = Dir::new("default");
@@ -228,6 +244,13 @@ fn bad_exports_fail_naming_the_problem_and_write_nothing() {
         assert!(err.contains(want), "{a:?}: {err}");
         assert!(!out.exists(), "{a:?}");
     }
+    // a broken mesh input: an error naming it and the line
+    let nan = dir.join("nan.obj");
+    std::fs::write(&nan, "v 0 0 0\nv 1 nan 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+    let (code, err) = quadlod(&args(&[&"export", &nan, &"-o", &out]));
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("nan.obj: line 2"), "{err}");
+    assert!(!out.exists());
     // never over the input, even one named .glb
     let odd = dir.join("q.glb");
     std::fs::copy(&file, &odd).unwrap();

@@ -118,16 +118,19 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     img.write_png(&png)?;
     println!("wrote the levels as OBJ and a picture of them to {} ({})", args.out.display(), png.display());
     // the LOD chain a game engine loads: one GLB, its levels linked by MSFT_lod
-    crate::qlod::export(&crate::qlod::ExportArgs {
-        input: qlod.clone(),
-        output: args.out.join("spot_lods.glb"),
-        lods: 4,
-        ratio: 0.25,
-        quads: None,
-        pixel_error: 1.0,
-        viewport_height: 1080.0,
-        aspect: 16.0 / 9.0,
-        coverage: None,
-    })?;
+    crate::qlod::export(
+        &crate::qlod::ExportArgs {
+            input: qlod.clone(),
+            output: args.out.join("spot_lods.glb"),
+            lods: 4,
+            ratio: 0.25,
+            quads: None,
+            pixel_error: 1.0,
+            viewport_height: 1080.0,
+            aspect: 16.0 / 9.0,
+            coverage: None,
+        },
+        ctx,
+    )?;
     Ok(())
 }

@@ -142,6 +142,7 @@ enum Command {
     ///   quadlod export bunny.qlod -o bunny.glb
     ///   quadlod export bunny.qlod -o bunny.glb --quads 20000,5000,1000,250
     ///   quadlod export bunny.qlod -o bunny3k.glb --quads 3000
+    ///   quadlod export bunny.obj -o bunny.glb      # bakes first (in memory)
     #[command(verbatim_doc_comment)]
     Export(qlod::ExportArgs),
     /// Print a .qlod file's header, counts, chunk table and size breakdown.
@@ -196,7 +197,7 @@ fn run(cli: Cli, ctx: progress::Ctx) -> ExitCode {
         Some(Command::Quadrangulate(args)) => quadrangulate::run(&args, &ctx),
         Some(Command::Bake(args)) => qlod::bake(&args, &ctx),
         Some(Command::Extract(args)) => qlod::extract(&args),
-        Some(Command::Export(args)) => qlod::export(&args),
+        Some(Command::Export(args)) => qlod::export(&args, &ctx),
         Some(Command::Info(args)) => qlod::info(&args),
     };
     match result {

@@ -62,7 +62,8 @@ pub struct ExtractArgs {
 /// Arguments of `quadlod export`.
 #[derive(clap::Args, Debug)]
 pub struct ExportArgs {
-    /// The .qlod file.
+    /// The .qlod file, or a mesh (.obj, .ply, .off, .gltf, .glb), baked first with the
+    /// default options of `quadlod bake` (in memory).
     pub input: PathBuf,
     /// Output .glb file (written atomically, never over the input).
     #[arg(short, long)]
@@ -178,7 +179,7 @@ pub fn extract(args: &ExtractArgs) -> anyhow::Result<()> {
 }
 
 /// `quadlod export`.
-pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
+pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
     if !args.output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb")) {
         bail!("{}: the output extension must be .glb", args.output.display());
     }
@@ -193,7 +194,23 @@ pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
     if !(args.ratio > 0.0 && args.ratio < 1.0) {
         bail!("--ratio must be between 0 and 1 (got {})", args.ratio);
     }
-    let mut lod = Lod::open(&args.input).with_context(|| format!("{}", args.input.display()))?;
+    let mut lod = if args.input.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("qlod")) {
+        Lod::open(&args.input).with_context(|| format!("{}", args.input.display()))?
+    } else {
+        let loaded = load_quads(&args.input, &RepairOptions::default(), ctx)?;
+        let bar = ctx.bar(1, "smoothing");
+        let mut on_progress = crate::progress::simplify_phases(&bar);
+        let baked = quadlod::format::bake(
+            &loaded.quads,
+            loaded.reference.as_ref(),
+            &BakeOptions::default(),
+            Some(&mut on_progress),
+        )
+        .with_context(|| format!("{}: cannot bake", args.input.display()))?;
+        bar.finish_and_clear();
+        Lod::from_bytes(baked.bytes)
+            .with_context(|| format!("{}: the bake does not read back", args.input.display()))?
+    };
     let mut quads = match &args.quads {
         Some(q) => q.iter().map(|&n| n.clamp(lod.base_quads(), lod.full_quads())).collect(),
         None => lod.chain_quads(args.lods.max(1), args.ratio),
