@@ -212,6 +212,13 @@ fn bake_is_deterministic_and_base_quads_is_honoured() {
     let a = bake(&m0, None, &opts, None).unwrap();
     let b = bake(&m0, None, &opts, None).unwrap();
     assert_eq!(a.bytes, b.bytes);
+    // one thread (the passes in turn) and three (the first pass, the normals and the error
+    // samples on threads of their own): the same bytes
+    for threads in [1, 3] {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let c = pool.install(|| bake(&m0, None, &opts, None).unwrap());
+        assert!(c.bytes == a.bytes, "{threads} threads");
+    }
     assert!((38..=40).contains(&a.report.quads_base), "{}", a.report.quads_base);
     let lod = Lod::from_bytes(a.bytes).unwrap();
     assert_eq!(lod.base_quads(), a.report.quads_base);

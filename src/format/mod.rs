@@ -56,6 +56,7 @@ pub use quant::{coarse_step, Quant};
 use crate::mesh::{QuadMesh, TriMesh};
 use crate::oplog::{OpSink, Record};
 use crate::simplify::{Options, Progress, Simplifier, Target};
+use glam::DVec3;
 use std::path::Path;
 
 /// Bake settings. `BakeOptions::default()` suits any mesh.
@@ -213,6 +214,39 @@ impl OpSink for Tee<'_, '_> {
     }
 }
 
+/// Records a [`Batches`] sends at once.
+const BATCH: usize = 8192;
+
+/// As [`Tee`], with the first pass on another thread: its records go there in batches.
+struct Batches<'a, 'b> {
+    tx: std::sync::mpsc::SyncSender<Vec<Record>>,
+    batch: Vec<Record>,
+    b: Option<&'b mut dyn OpSink>,
+    replay: &'a mut Replay,
+}
+
+impl Batches<'_, '_> {
+    /// Sends the records kept so far (a stopped first pass has its error, kept there).
+    fn flush(&mut self) {
+        if !self.batch.is_empty() {
+            let _ = self.tx.send(std::mem::replace(&mut self.batch, Vec::with_capacity(BATCH)));
+        }
+    }
+}
+
+impl OpSink for Batches<'_, '_> {
+    fn record(&mut self, r: &Record) {
+        self.batch.push(r.clone());
+        if self.batch.len() == BATCH {
+            self.flush();
+        }
+        self.replay.record(r);
+        if let Some(b) = self.b.as_deref_mut() {
+            b.record(r);
+        }
+    }
+}
+
 /// The simplifier's log as the second pass of the writer reads it: the operations, and
 /// between two of them which vertices moved (each once; the second pass takes the true
 /// positions at its checks from the first pass's survey).
@@ -319,7 +353,36 @@ pub fn bake_observed(
         None => Target::Coarsest,
     };
     let mut replay = Replay::default();
-    let report = {
+    // the surface normal at each check of the first pass, for the second (the nearest
+    // reference triangle's; the hint only speeds the search up)
+    let surface = reference_bvh(m0, reference)?;
+    let normal_at = |p: DVec3, hint: u32| {
+        let h = surface.closest_hinted(p, hint);
+        let [a, b, c] = surface.triangle(h.triangle);
+        ((b - a).cross(c - a).normalize_or_zero().as_vec3(), h.triangle)
+    };
+    let mut normals = writer::Normals::new(m0.vertex_count());
+    let report = if rayon::current_num_threads() > 1 {
+        // the first pass reads the log on a thread of its own while the simplifier writes
+        // it, and finds the normals of its checks as they come (the same records in the
+        // same order, the same normals)
+        std::thread::scope(|sc| {
+            let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Record>>(4);
+            let (first, normals, normal_at) = (&mut first, &mut normals, &normal_at);
+            let worker = sc.spawn(move || {
+                for batch in rx {
+                    batch.iter().for_each(|r| first.record(r));
+                    normals.extend(first.survey.as_ref(), normal_at);
+                }
+            });
+            let mut tee = Batches { tx, batch: Vec::with_capacity(BATCH), b: observer, replay: &mut replay };
+            let report = s.run(target, &mut tee, progress);
+            tee.flush();
+            drop(tee);
+            worker.join().map(|()| report)
+        })
+        .map_err(|_| BakeError::Internal { quads: 0, detail: "the first pass panicked".into() })?
+    } else {
         let mut tee = Tee { a: &mut first, b: observer, replay: &mut replay };
         s.run(target, &mut tee, progress)
     };
@@ -329,19 +392,31 @@ pub fn bake_observed(
         return Err(e);
     }
     let survey = first.survey.take().unwrap_or_default();
-    let surface = reference_bvh(m0, reference)?;
-    let future = writer::Future::new(survey, m0.vertex_count(), |p, hint| {
-        let h = surface.closest_hinted(p, hint);
-        let [a, b, c] = surface.triangle(h.triangle);
-        ((b - a).cross(c - a).normalize_or_zero().as_vec3(), h.triangle)
-    });
+    let future = writer::Future::new(survey, normals, &normal_at);
     drop(surface);
     let log_moves = first.stats.log_moves;
     drop(first);
     let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu).ahead_of(future);
-    replay.send(&mut pass);
+    if rayon::current_num_threads() > 1 {
+        // the error estimates' levels are measured on a thread of their own while the pass
+        // goes on (the same numbers, in the same order)
+        let full_pts = pass.full_points().to_vec();
+        let measured = std::thread::scope(|sc| {
+            let (tx, rx) = std::sync::mpsc::sync_channel(1);
+            let worker = sc.spawn(move || writer::measure_samples(&full_pts, rx));
+            pass.sample_to(tx);
+            replay.send(&mut pass);
+            pass.finish();
+            pass.stop_sampling();
+            worker.join()
+        })
+        .map_err(|_| BakeError::Internal { quads: 0, detail: "the error sampler panicked".into() })?;
+        pass.fold_samples(measured);
+    } else {
+        replay.send(&mut pass);
+        pass.finish();
+    }
     drop(replay);
-    pass.finish();
     if let Some(e) = pass.error.take() {
         return Err(e);
     }

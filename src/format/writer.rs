@@ -32,6 +32,12 @@
 //! So at every level each vertex of the view is within `tolerance · mu(n)` of the
 //! simplifier's position. Only vertices that moved since the last boundary are checked: the
 //! others kept their distance, and `mu(n)` only grows as the mesh coarsens.
+//!
+//! With more than one thread (`format::bake`), the first pass and the normals of its checks
+//! ([`Normals`]) run on a thread of their own while the simplifier writes the log, and the
+//! second pass's error samples are measured on another ([`measure_samples`]); every pass
+//! sees the same records in the same order and every result is the same, so the file is
+//! the same for any thread count (bunny: bake 3.5-4.1 s -> 2.9-3.2 s on 2 cores).
 
 use super::error::BakeError;
 use super::mesh::add_steps;
@@ -132,6 +138,8 @@ pub(crate) struct Pass {
     pub survey: Option<Survey>,
     /// Second pass: each vertex's checks.
     future: Option<Future>,
+    /// Where [`Self::sample`] sends the levels to measure (none: it measures them itself).
+    sampler: Option<std::sync::mpsc::SyncSender<SampleJob>>,
     /// Second pass: the live faces at each vertex.
     vfaces: Vec<Vec<u32>>,
 }
@@ -156,40 +164,51 @@ pub(crate) struct Future {
     cur: Vec<u32>,
 }
 
+/// The surface normals of a first pass's checks, found as the checks come (in order; each
+/// vertex's search starts from the triangle of its previous check).
+pub(crate) struct Normals {
+    normal: Vec<Vec3>,
+    hint: Vec<u32>,
+}
+
+impl Normals {
+    /// None found yet, for a mesh of `vertices` vertices.
+    pub fn new(vertices: usize) -> Normals {
+        Normals { normal: Vec::new(), hint: vec![0; vertices] }
+    }
+
+    /// Finds the normals of the checks of `survey` past those found already, with
+    /// `normal_at(point, hint)`, which returns the normal and a hint for the next point of
+    /// the same vertex (the normals must not depend on the hints).
+    pub fn extend(&mut self, survey: Option<&Survey>, normal_at: &impl Fn(DVec3, u32) -> (Vec3, u32)) {
+        let Some(sv) = survey else { return };
+        for i in self.normal.len()..sv.pos.len() {
+            let v = sv.vertex[i] as usize;
+            let hint = self.hint.get(v).copied().unwrap_or(0);
+            let (m, h) = normal_at(sv.pos[i], hint);
+            self.normal.push(m);
+            if let Some(x) = self.hint.get_mut(v) {
+                *x = h;
+            }
+        }
+    }
+}
+
 impl Future {
-    /// Links a first pass's checks vertex by vertex (`vertices` in all), and finds the
-    /// surface normal at each with `normal_at(point, hint)`, which returns the normal and a
-    /// hint for the next point of the same vertex (vertices in parallel; the normals do not
-    /// depend on the hints, so the result is the same for any number of threads).
-    pub fn new(survey: Survey, vertices: usize, normal_at: impl Fn(DVec3, u32) -> (Vec3, u32) + Sync) -> Future {
-        use rayon::prelude::*;
+    /// Links a first pass's checks vertex by vertex, with the surface normal at each
+    /// (`normals`, completed here with `normal_at` as [`Normals::extend`] does).
+    pub fn new(survey: Survey, mut normals: Normals, normal_at: &impl Fn(DVec3, u32) -> (Vec3, u32)) -> Future {
+        normals.extend(Some(&survey), normal_at);
+        let vertices = normals.hint.len();
         let mut cur = vec![NO_CHECK; vertices];
         let mut next = vec![NO_CHECK; survey.vertex.len()];
         for (i, &v) in survey.vertex.iter().enumerate().rev() {
-            next[i] = cur[v as usize];
-            cur[v as usize] = i as u32;
+            if let Some(c) = cur.get_mut(v as usize) {
+                next[i] = *c;
+                *c = i as u32;
+            }
         }
-        let mut normal = vec![Vec3::ZERO; next.len()];
-        let found: Vec<Vec<(u32, Vec3)>> = cur
-            .par_chunks(4096)
-            .map(|firsts| {
-                let mut out = Vec::new();
-                for &first in firsts {
-                    let (mut i, mut hint) = (first, 0);
-                    while i != NO_CHECK {
-                        let (m, h) = normal_at(survey.pos[i as usize], hint);
-                        out.push((i, m));
-                        hint = h;
-                        i = next[i as usize];
-                    }
-                }
-                out
-            })
-            .collect();
-        for (i, m) in found.into_iter().flatten() {
-            normal[i as usize] = m;
-        }
-        Future { level: survey.level, pos: survey.pos, normal, next, cur }
+        Future { level: survey.level, pos: survey.pos, normal: normals.normal, next, cur }
     }
 
     /// `v`'s coming checks, the next one first: `(level, true position, normal)`.
@@ -207,6 +226,34 @@ impl Future {
 
 /// No further check.
 const NO_CHECK: u32 = u32::MAX;
+
+/// A level whose error estimate is to be measured: its quad count, view positions in model
+/// units and triangles.
+pub(crate) struct SampleJob {
+    n: u32,
+    pts: Vec<DVec3>,
+    tris: Vec<[u32; 3]>,
+}
+
+impl SampleJob {
+    /// The largest distance from `full_pts` to the level's triangles (0 for no point); none
+    /// if the level's index cannot be built.
+    fn max_distance(&self, full_pts: &[DVec3]) -> Option<f64> {
+        let bvh = crate::surface::TriangleBvh::new(&self.pts, &self.tris).ok()?;
+        let (mut d, mut hint) = (0.0f64, 0);
+        for &p in full_pts {
+            let (d2, t) = bvh.distance_sq_hinted(p, hint);
+            hint = t;
+            d = d.max(d2.sqrt());
+        }
+        Some(d)
+    }
+}
+
+/// Measures the levels sent by a pass ([`Pass::sample_to`]) until it stops, in order.
+pub(crate) fn measure_samples(full_pts: &[DVec3], rx: std::sync::mpsc::Receiver<SampleJob>) -> Vec<(u32, Option<f64>)> {
+    rx.iter().map(|job| (job.n, job.max_distance(full_pts))).collect()
+}
 
 #[inline]
 fn mix(mut x: u64) -> u64 {
@@ -314,6 +361,7 @@ impl Pass {
             digests: Vec::new(),
             survey: None,
             future: None,
+            sampler: None,
             vfaces: Vec::new(),
         }
         .with_digest()
@@ -655,7 +703,8 @@ impl Pass {
 
     /// Records the error estimate of the current level `n`: the largest distance from a
     /// full-level point to the level's surface (quads split on their shorter diagonal), and
-    /// never less than the estimate of a finer level.
+    /// never less than the estimate of a finer level. With a sampler ([`Self::sample_to`])
+    /// the level is sent there to be measured, and [`Self::fold_samples`] records it.
     fn sample(&mut self, n: u32) {
         let pts: Vec<DVec3> = self.view.iter().map(|&q| self.quant.dequantize(q)).collect();
         let mut tris = Vec::with_capacity(2 * n as usize);
@@ -669,17 +718,51 @@ impl Pass {
                 }
             }
         }
-        let Ok(bvh) = crate::surface::TriangleBvh::new(&pts, &tris) else { return };
-        let mut e: f64 = self.samples.last().map_or(0.0, |s| s.1);
-        let mut hint = 0;
-        for &p in &self.full_pts {
-            let (d2, t) = bvh.distance_sq_hinted(p, hint);
-            hint = t;
-            e = e.max(d2.sqrt());
+        let job = SampleJob { n, pts, tris };
+        match &self.sampler {
+            Some(tx) => {
+                if tx.send(job).is_err() {
+                    self.fail(BakeError::Internal { quads: n, detail: "the error sampler stopped".into() });
+                }
+            }
+            None => {
+                let d = job.max_distance(&self.full_pts);
+                self.push_sample(n, d);
+            }
         }
+    }
+
+    /// Records a level's largest distance `d` (none: the level could not be measured).
+    fn push_sample(&mut self, n: u32, d: Option<f64>) {
+        let Some(d) = d else { return };
+        let e = self.samples.last().map_or(0.0, |s| s.1).max(d);
         match self.samples.last_mut() {
             Some(last) if last.0 == n => last.1 = e,
             _ => self.samples.push((n, e)),
+        }
+    }
+
+    /// Sends the levels to measure for the error estimates to `tx` (for [`measure_samples`]
+    /// on another thread) instead of measuring them in the pass.
+    pub fn sample_to(&mut self, tx: std::sync::mpsc::SyncSender<SampleJob>) {
+        self.sampler = Some(tx);
+    }
+
+    /// Stops sending levels to measure.
+    pub fn stop_sampling(&mut self) {
+        self.sampler = None;
+    }
+
+    /// The full-level points the error estimates measure.
+    pub fn full_points(&self) -> &[DVec3] {
+        &self.full_pts
+    }
+
+    /// Records what [`measure_samples`] measured, in the order the levels were sent: the
+    /// same estimates as measuring them in the pass.
+    pub fn fold_samples(&mut self, measured: Vec<(u32, Option<f64>)>) {
+        for (n, d) in measured {
+            self.push_sample(n, d);
         }
     }
 
