@@ -560,17 +560,18 @@ fn glb_output_is_the_mesh_triangulated() {
         DVec3::new(3.0, 0.5, 0.0),
         DVec3::new(1.0, 2.0, 0.0),
         DVec3::new(0.1, 1.0 / 3.0, 0.0),
+        DVec3::new(-1.0, 2.0, 0.0),
     ];
     m.push_face(&[0, 1, 2, 3]); // diagonals 0-2 (5) and 1-3 (5.01): 0-2
     m.push_face(&[1, 4, 2]);
-    m.push_face(&[3, 2, 5, 6, 0]);
+    m.push_face(&[3, 2, 5, 7, 6]);
     let dir = std::env::temp_dir().join(format!("quadlod-glb-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("m.glb");
     io::write_mesh(&path, &m, &WriteOptions::default()).unwrap();
     let back = io::read_mesh(&path).unwrap();
     let tris: Vec<&[u32]> = back.faces().collect();
-    assert_eq!(tris, [&[0, 1, 2][..], &[0, 2, 3], &[1, 4, 2], &[3, 2, 5], &[3, 5, 6], &[3, 6, 0]]);
+    assert_eq!(tris, [&[0, 1, 2][..], &[0, 2, 3], &[1, 4, 2], &[3, 2, 5], &[3, 5, 7], &[3, 7, 6]]);
     let want: Vec<DVec3> = m.positions.iter().map(|p| p.as_vec3().as_dvec3()).collect();
     assert_eq!(back.positions, want);
     assert_ne!(back.positions[6], m.positions[6], "rounded to f32");

@@ -254,6 +254,14 @@ pub enum WriteErrorKind {
         #[source]
         source: MeshError,
     },
+    /// A coordinate is finite but too large for the `f32` positions of the format (GLB).
+    #[error("vertex {vertex} has a coordinate ({value}) outside the range of the format's f32 positions")]
+    F32Range {
+        /// The vertex.
+        vertex: u32,
+        /// The coordinate.
+        value: f64,
+    },
     /// A GLB level chain cannot be written as asked (see [`super::glb::encode`]).
     #[error("cannot write the level chain: {detail}")]
     BadLodChain {

@@ -7,7 +7,9 @@
 //! finest level's node is the scene's root and lists the others, finest first, in its
 //! `MSFT_lod` extension; its `extras.MSFT_screencoverage` holds one screen coverage per
 //! level, decreasing, the last 0: level `i` is shown while the object covers at least
-//! `coverage[i]` of the screen (as Babylon.js reads it). The extension is used, not
+//! `coverage[i]` of the screen, and the coarsest is never hidden (as the `MSFT_lod`
+//! extension's README defines them; Babylon.js, for one, reads `MSFT_lod` to load the
+//! levels progressively, coarsest first, and does not select by coverage). The extension is used, not
 //! required, so a viewer without it shows the finest level. Each level's node also carries
 //! `extras` `{"quads", "vertices", "error"}`.
 //!
@@ -38,57 +40,138 @@ pub struct GlbLevel {
 }
 
 /// A polygon mesh as one GLB level (what [`super::write_mesh`] writes for `.glb`):
-/// positions rounded to `f32`, triangles kept, quads split on their shorter diagonal (ties:
-/// `0-2`) except at a vertex of two faces, where they are split through it (see
-/// [`split_quads`]), larger polygons fanned from their first corner. Explicit edges and vertex
-/// scalars are not kept.
-pub(crate) fn poly_level(mesh: &crate::PolyMesh, name: &str) -> GlbLevel {
-    let two = faces_per_vertex(mesh.positions.len(), mesh.faces());
+/// positions rounded to `f32`, triangles kept, quads split as [`QuadSplitter`] says (on the
+/// shorter diagonal unless that folds), larger polygons fanned from their first corner.
+/// Explicit edges and vertex scalars are not kept.
+pub(crate) fn poly_level(mesh: &crate::PolyMesh, name: &str) -> Result<GlbLevel, WriteErrorKind> {
+    let big = mesh
+        .positions
+        .iter()
+        .enumerate()
+        .find_map(|(v, p)| p.to_array().into_iter().find(|x| x.abs() > f32::MAX as f64).map(|x| (v as u32, x)));
+    if let Some((vertex, value)) = big {
+        return Err(WriteErrorKind::F32Range { vertex, value });
+    }
+    let splitter = QuadSplitter::new(mesh.positions.len(), || mesh.faces());
+    let p = |v: u32| mesh.positions[v as usize];
+    let quads = mesh.faces().filter_map(|c| match *c {
+        [a, b, d, e] => Some(([a, b, d, e], p(a).distance_squared(p(d)) <= p(b).distance_squared(p(e)))),
+        _ => None,
+    });
+    let mut split = splitter.split_all(quads).into_iter();
     let mut triangles = Vec::with_capacity(mesh.corners.len());
     for c in mesh.faces() {
         match *c {
             [a, b, d] => triangles.push([a, b, d]),
-            [a, b, d, e] => {
-                let p = |v: u32| mesh.positions[v as usize];
-                let q = [a, b, d, e];
-                triangles.extend(split_quads(q, p(a).distance_squared(p(d)) <= p(b).distance_squared(p(e)), &two));
-            }
+            [_, _, _, _] => triangles.extend(split.by_ref().take(2)),
             _ => triangles.extend((1..c.len().saturating_sub(1)).map(|i| [c[0], c[i], c[i + 1]])),
         }
     }
-    GlbLevel {
+    Ok(GlbLevel {
         name: name.into(),
         positions: mesh.positions.iter().map(|p| [p.x as f32, p.y as f32, p.z as f32]).collect(),
         triangles,
         quads: mesh.faces().filter(|f| f.len() == 4).count(),
         error: 0.0,
-    }
+    })
 }
 
-/// For each vertex, whether exactly two faces hold it.
-pub(crate) fn faces_per_vertex<'a>(vertices: usize, faces: impl Iterator<Item = &'a [u32]>) -> Vec<bool> {
-    let mut n = vec![0u8; vertices];
-    for f in faces {
-        for &v in f {
-            if let Some(x) = n.get_mut(v as usize) {
-                *x = x.saturating_add(1);
+/// Chooses the diagonal each quad of a mesh is split on so that the triangles do not fold:
+/// the shorter one, except
+/// - through an interior doublet (a vertex of two faces and two neighbours, which the full
+///   level of a converted triangle mesh can have): its two quads share two edges, and
+///   their shorter diagonals can be one edge, giving one triangle twice, facing opposite
+///   ways;
+/// - not on a diagonal that is an edge of the mesh already, or the diagonal of an earlier
+///   quad (a third triangle on it), when the other is free;
+/// - a quad with doublets on both diagonals (the two-quad "pillow" a closed mesh can end
+///   at) on `0-2` if its index is even, else `1-3`: the pillow's two quads then make a
+///   tetrahedron.
+#[derive(Debug)]
+pub(crate) struct QuadSplitter {
+    doublet: Vec<bool>,
+    /// Sorted `(min << 32) | max` of every edge.
+    edges: Vec<u64>,
+}
+
+fn edge_key(a: u32, b: u32) -> u64 {
+    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
+}
+
+impl QuadSplitter {
+    /// The doublets and edges of the mesh of `vertices` vertices and faces `faces`.
+    pub(crate) fn new<'a, I: Iterator<Item = &'a [u32]>>(vertices: usize, faces: impl Fn() -> I) -> QuadSplitter {
+        let mut count = vec![0u8; vertices];
+        let mut edges = Vec::new();
+        for f in faces() {
+            for (i, &v) in f.iter().enumerate() {
+                if let Some(x) = count.get_mut(v as usize) {
+                    *x = x.saturating_add(1);
+                }
+                edges.push(edge_key(v, f[(i + 1) % f.len()]));
             }
         }
+        edges.sort_unstable();
+        edges.dedup();
+        // the neighbours of each vertex of two faces: four entries, two distinct for a doublet
+        const NONE: u32 = u32::MAX;
+        let mut nb: Vec<[u32; 4]> = count.iter().map(|_| [NONE; 4]).collect();
+        for f in faces() {
+            let n = f.len();
+            for (i, &v) in f.iter().enumerate() {
+                if count.get(v as usize) == Some(&2) {
+                    let slot = &mut nb[v as usize];
+                    for u in [f[(i + n - 1) % n], f[(i + 1) % n]] {
+                        if let Some(x) = slot.iter_mut().find(|x| **x == NONE) {
+                            *x = u;
+                        }
+                    }
+                }
+            }
+        }
+        let doublet = count
+            .iter()
+            .zip(&nb)
+            .map(|(&c, l)| {
+                let mut d = *l;
+                d.sort_unstable();
+                c == 2 && d[3] != NONE && d[0] == d[1] && d[2] == d[3] && d[1] != d[2]
+            })
+            .collect();
+        QuadSplitter { doublet, edges }
     }
-    n.into_iter().map(|x| x == 2).collect()
-}
 
-/// The two triangles of quad `q`: on the diagonal through a corner that is a vertex of two
-/// faces (`two`; a doublet, whose two quads' shorter diagonals can be one edge and give one
-/// triangle twice, folded), else on `0-2` if `on02`, else on `1-3`.
-pub(crate) fn split_quads(q: [u32; 4], on02: bool, two: &[bool]) -> [[u32; 3]; 2] {
-    let t = |i: usize| two.get(q[i] as usize).copied().unwrap_or(false);
-    let (at02, at13) = (t(0) || t(2), t(1) || t(3));
-    let on02 = if at02 != at13 { at02 } else { on02 };
-    if on02 {
-        [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
-    } else {
-        [[q[0], q[1], q[3]], [q[1], q[2], q[3]]]
+    fn is_edge(&self, a: u32, b: u32) -> bool {
+        self.edges.binary_search(&edge_key(a, b)).is_ok()
+    }
+
+    /// The two triangles of each quad `(q, shorter02)` in order (`shorter02`: whether `0-2`
+    /// is its shorter diagonal). A diagonal that is an edge of the mesh, or the diagonal of
+    /// an earlier quad, would put a third triangle on it: the other one is taken instead
+    /// when it is free.
+    pub(crate) fn split_all(&self, quads: impl Iterator<Item = ([u32; 4], bool)>) -> Vec<[u32; 3]> {
+        let mut taken: std::collections::HashSet<u64> = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        for (f, (q, shorter02)) in quads.enumerate() {
+            let d = |i: usize| self.doublet.get(q[i] as usize).copied().unwrap_or(false);
+            let on02 = match (d(0) || d(2), d(1) || d(3)) {
+                (true, false) => true,
+                (false, true) => false,
+                (true, true) => f % 2 == 0,
+                (false, false) => shorter02,
+            };
+            let bad = |a: u32, b: u32| self.is_edge(a, b) || taken.contains(&edge_key(a, b));
+            let (b02, b13) = (bad(q[0], q[2]), bad(q[1], q[3]));
+            let on02 = if on02 { !b02 || b13 } else { b13 && !b02 };
+            if on02 {
+                taken.insert(edge_key(q[0], q[2]));
+                out.extend([[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
+            } else {
+                taken.insert(edge_key(q[1], q[3]));
+                out.extend([[q[0], q[1], q[3]], [q[1], q[2], q[3]]]);
+            }
+        }
+        out
     }
 }
 
@@ -202,8 +285,8 @@ pub fn write(
 /// The model: a sphere of radius `R` spanning `d` pixels shows a length `e` as `e d / (2R)`
 /// pixels, and covers `c = pi d^2 / (4 aspect H^2)` of the viewport's area. So an error `e`
 /// stays under `p` pixels while `c <= pi R^2 p^2 / (aspect H^2 e^2)`; that bound for level
-/// `i + 1` is `coverage[i]`, clamped to 1, and the last coverage is 0. A level whose error
-/// is 0 never gives way.
+/// `i + 1` is `coverage[i]`, clamped to 1, and the last coverage is 0. So where level `i + 1`
+/// has error 0, level `i` gives way at once (coverage 1).
 #[must_use]
 pub fn screen_coverage(errors: &[f32], radius: f64, pixel_error: f64, viewport_height: f64, aspect: f64) -> Vec<f32> {
     let mut out: Vec<f32> = errors
@@ -214,8 +297,13 @@ pub fn screen_coverage(errors: &[f32], radius: f64, pixel_error: f64, viewport_h
             if e <= 0.0 {
                 return 1.0;
             }
-            let c = std::f64::consts::PI * (radius * pixel_error).powi(2) / (aspect * (viewport_height * e).powi(2));
-            c.clamp(0.0, 1.0) as f32
+            // (in this order, so that large inputs do not overflow to inf / inf)
+            let c = ((radius / e) * (pixel_error / viewport_height)).powi(2) * std::f64::consts::PI / aspect;
+            if c.is_nan() {
+                0.0
+            } else {
+                c.clamp(0.0, 1.0) as f32
+            }
         })
         .collect();
     if !errors.is_empty() {
@@ -253,6 +341,9 @@ fn check_level(l: &GlbLevel) -> Result<(), WriteErrorKind> {
     let nv = l.positions.len();
     if l.triangles.is_empty() {
         return Err(invalid(MeshError::Empty { vertices: nv, faces: 0 }));
+    }
+    if !(l.error.is_finite() && l.error >= 0.0) {
+        return Err(WriteErrorKind::BadLodChain { detail: format!("level {:?} has error {}", l.name, l.error) });
     }
     if let Some((vertex, p)) = l.positions.iter().enumerate().find(|(_, p)| p.iter().any(|x| !x.is_finite())) {
         let value = *p.iter().find(|x| !x.is_finite()).unwrap_or(&f32::NAN) as f64;
@@ -354,6 +445,9 @@ mod tests {
     #[test]
     fn bad_levels_are_refused() {
         let mut l = square("a");
+        l.error = f32::NAN;
+        assert!(matches!(encode(&[l], &[]), Err(WriteErrorKind::BadLodChain { .. })));
+        let mut l = square("a");
         l.triangles[1][2] = 4;
         assert!(matches!(
             encode(&[l], &[]),
@@ -409,6 +503,87 @@ mod tests {
             assert_eq!(pos, l.positions);
             assert_eq!((acc.count(), bytes.len() % 4), (3 * (nv as usize - 2), 0));
         }
+    }
+
+    /// Triangles with the same three corners (a fold).
+    fn folds(t: &[[u32; 3]]) -> usize {
+        let mut sets: Vec<[u32; 3]> = t
+            .iter()
+            .map(|t| {
+                let mut s = *t;
+                s.sort_unstable();
+                s
+            })
+            .collect();
+        sets.sort_unstable();
+        sets.windows(2).filter(|w| w[0] == w[1]).count()
+    }
+
+    /// A 3 x 3 grid whose cell `(ci, cj)` holds an interior doublet lifted off the grid, so
+    /// that both of its quads' shorter diagonals are the cell's diagonal.
+    fn doublet_grid(ci: u32, cj: u32) -> (Vec<[f64; 3]>, Vec<[u32; 4]>) {
+        let n = 3u32;
+        let mut p: Vec<[f64; 3]> = (0..=n).flat_map(|j| (0..=n).map(move |i| [i as f64, j as f64, 0.0])).collect();
+        let id = |i: u32, j: u32| j * (n + 1) + i;
+        let mut f = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                if (i, j) != (ci, cj) {
+                    f.push([id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+                }
+            }
+        }
+        p.push([ci as f64 + 0.5, cj as f64 + 0.5, 2.0]);
+        let v = (p.len() - 1) as u32;
+        let (a, b, c, d) = (id(ci, cj), id(ci + 1, cj), id(ci + 1, cj + 1), id(ci, cj + 1));
+        f.push([a, b, c, v]);
+        f.push([a, v, c, d]);
+        (p, f)
+    }
+
+    fn split_all(p: &[[f64; 3]], f: &[[u32; 4]]) -> Vec<[u32; 3]> {
+        let s = QuadSplitter::new(p.len(), || f.iter().map(|q| &q[..]));
+        let d2 = |a: u32, b: u32| (0..3).map(|i| (p[a as usize][i] - p[b as usize][i]).powi(2)).sum::<f64>();
+        s.split_all(f.iter().map(|q| (*q, d2(q[0], q[2]) <= d2(q[1], q[3]))))
+    }
+
+    #[test]
+    fn quads_are_split_without_folds() {
+        // a doublet inside the grid, and one in its corner cell (its quads' other corners
+        // are border vertices of two faces: not doublets)
+        for (ci, cj) in [(1, 1), (0, 0), (2, 1)] {
+            let (p, f) = doublet_grid(ci, cj);
+            let plain: Vec<[u32; 3]> = f
+                .iter()
+                .flat_map(|q| {
+                    let d2 =
+                        |a: u32, b: u32| (0..3).map(|i| (p[a as usize][i] - p[b as usize][i]).powi(2)).sum::<f64>();
+                    if d2(q[0], q[2]) <= d2(q[1], q[3]) {
+                        [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]
+                    } else {
+                        [[q[0], q[1], q[3]], [q[1], q[2], q[3]]]
+                    }
+                })
+                .collect();
+            assert_eq!(folds(&plain), 1, "cell {ci},{cj}: the fixture folds on the shorter diagonals");
+            assert_eq!(folds(&split_all(&p, &f)), 0, "cell {ci},{cj}");
+        }
+        // the two-quad pillow: a tetrahedron
+        let p = vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.1], [0.0, 1.0, 0.0]];
+        let f = vec![[0, 1, 2, 3], [0, 3, 2, 1]];
+        let t = split_all(&p, &f);
+        assert_eq!(folds(&t), 0, "{t:?}");
+        let mut edges: Vec<(u32, u32)> =
+            t.iter().flat_map(|t| (0..3).map(move |i| (t[i].min(t[(i + 1) % 3]), t[i].max(t[(i + 1) % 3])))).collect();
+        edges.sort_unstable();
+        edges.dedup();
+        assert_eq!(edges.len(), 6, "a tetrahedron has six edges: {t:?}");
+        // a shorter diagonal that is an edge already, or an earlier quad's, is not taken
+        let s = QuadSplitter::new(8, || [&[0u32, 1, 2, 3][..], &[0, 2, 4, 5][..], &[1, 6, 3, 7][..]].into_iter());
+        let t = s.split_all([([0, 1, 2, 3], true), ([0, 2, 4, 5], true), ([1, 6, 3, 7], true)].into_iter());
+        assert_eq!(t[..2], [[0, 1, 3], [1, 2, 3]], "0-2 is an edge");
+        assert_eq!(t[2..4], [[0, 2, 4], [0, 4, 5]]);
+        assert_eq!(t[4..], [[1, 6, 7], [6, 3, 7]], "1-3 is the first quad's diagonal");
     }
 
     #[test]

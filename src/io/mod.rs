@@ -258,7 +258,7 @@ fn glb_bytes(mesh: &PolyMesh, format: Format, path: &Path) -> Result<Option<Vec<
         return Ok(None);
     }
     let name = path.file_stem().map_or("mesh".into(), |s| s.to_string_lossy().into_owned());
-    glb::encode(&[glb::poly_level(mesh, &name)], &[]).map(Some)
+    glb::encode(&[glb::poly_level(mesh, &name)?], &[]).map(Some)
 }
 
 /// Writes `mesh` in `format` to any writer (not atomic; use [`write_mesh`] for files).

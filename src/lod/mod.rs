@@ -313,10 +313,9 @@ impl Lod {
 
     /// The level of `n` quads (clamped into `[base, full]`) as a level of a GLB file
     /// ([`crate::io::glb`]): its `f32` positions, triangles, quad count and error estimate.
-    /// Moves the reader to that level. The triangles are [`Self::triangles`]' except at a
-    /// vertex of two faces (a doublet, as the full level of a converted triangle mesh can
-    /// have): its two quads are split on their diagonals through it, where the shorter
-    /// diagonals could give both the same triangle, folded.
+    /// Moves the reader to that level. The triangles are [`Self::triangles`]' except where
+    /// those fold (see [`crate::io::glb::QuadSplitter`]: at a doublet, as the full level of a
+    /// converted triangle mesh can have, or where a shorter diagonal is an edge already).
     ///
     /// # Errors
     /// As [`Self::set_quad_count`].
@@ -332,15 +331,12 @@ impl Lod {
         })
     }
 
-    /// [`Self::triangles`], with each quad at a vertex of two faces split through it (see
-    /// [`Self::glb_level`]).
+    /// [`Self::triangles`], each quad's diagonal then chosen by
+    /// [`crate::io::glb::QuadSplitter`] so that no triangle folds (see [`Self::glb_level`]).
     fn triangles_unfolded(&self) -> Vec<[u32; 3]> {
-        let two = crate::io::glb::faces_per_vertex(self.vertex_count(), self.quads().iter().map(|q| &q[..]));
-        self.triangles()
-            .chunks_exact(2)
-            .zip(self.quads())
-            .flat_map(|(t, &q)| crate::io::glb::split_quads(q, t[0] == [q[0], q[1], q[2]], &two))
-            .collect()
+        let splitter = crate::io::glb::QuadSplitter::new(self.vertex_count(), || self.quads().iter().map(|q| &q[..]));
+        let plain = self.triangles();
+        splitter.split_all(plain.chunks_exact(2).zip(self.quads()).map(|(t, &q)| (q, t[0] == [q[0], q[1], q[2]])))
     }
 
     /// Quad counts of a chain of `lods` levels from the full level down, each about `ratio`
@@ -349,12 +345,15 @@ impl Lod {
     #[must_use]
     pub fn chain_quads(&self, lods: usize, ratio: f64) -> Vec<usize> {
         let (full, base) = (self.full_quads(), self.base_quads());
-        let mut out: Vec<usize> = Vec::with_capacity(lods);
+        let mut out: Vec<usize> = Vec::new();
         let mut q = full as f64;
         for _ in 0..lods {
             let n = (q.round() as usize).clamp(base, full);
             if out.last() != Some(&n) {
                 out.push(n);
+            }
+            if n == base {
+                break;
             }
             q *= ratio.clamp(0.0, 1.0);
         }

@@ -89,7 +89,7 @@ pub struct ExportArgs {
     #[arg(long, default_value_t = 16.0 / 9.0, value_name = "A")]
     pub aspect: f64,
     /// Instead of the model: the screen coverage of each level, decreasing, the last 0.
-    #[arg(long, value_name = "C,C,..", value_delimiter = ',')]
+    #[arg(long, value_name = "C,C,..", value_delimiter = ',', conflicts_with_all = ["pixel_error", "viewport_height", "aspect"])]
     pub coverage: Option<Vec<f32>>,
 }
 
@@ -194,6 +194,9 @@ pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
     if !(args.ratio > 0.0 && args.ratio < 1.0) {
         bail!("--ratio must be between 0 and 1 (got {})", args.ratio);
     }
+    if args.lods == 0 {
+        bail!("--lods must be at least 1");
+    }
     let mut lod = if args.input.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("qlod")) {
         Lod::open(&args.input).with_context(|| format!("{}", args.input.display()))?
     } else {
@@ -227,6 +230,15 @@ pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
         levels.push(l);
     }
     let mut coverage = match &args.coverage {
+        Some(c) if c.len() != levels.len() => {
+            let q: Vec<String> = levels.iter().map(|l| thousands(l.quads)).collect();
+            bail!(
+                "{} screen coverages for {} levels ({} quads, after clamping into the file's range and removing repeats): one per level is needed",
+                c.len(),
+                levels.len(),
+                q.join(", ")
+            )
+        }
         Some(c) => c.clone(),
         None if levels.len() == 1 => Vec::new(),
         None => {
