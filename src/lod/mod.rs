@@ -314,8 +314,9 @@ impl Lod {
     /// The level of `n` quads (clamped into `[base, full]`) as a level of a GLB file
     /// ([`crate::io::glb`]): its `f32` positions, triangles, quad count and error estimate.
     /// Moves the reader to that level. The triangles are [`Self::triangles`]' except where
-    /// those fold (see [`crate::io::glb::QuadSplitter`]: at a doublet, as the full level of a
-    /// converted triangle mesh can have, or where a shorter diagonal is an edge already).
+    /// those fold: each quad at an interior doublet (as the full level of a converted
+    /// triangle mesh can have) is split through it, and no quad on a diagonal that is an
+    /// edge already or an earlier quad's diagonal when the other is free.
     ///
     /// # Errors
     /// As [`Self::set_quad_count`].
