@@ -268,3 +268,69 @@ fn bad_exports_fail_naming_the_problem_and_write_nothing() {
     assert!(err.contains("cut.qlod"), "{err}");
     assert_eq!(std::fs::read(&out).unwrap(), b"old");
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 24, ..Default::default() })]
+
+    /// Random meshes and chains: every level of the GLB is the reader's level, each quad as
+    /// two triangles on one of its diagonals with its orientation, with the coverages the
+    /// model gives, decreasing to 0.
+    #[test]
+    fn random_chains_hold_the_levels(
+        kind in 0u8..8,
+        a in 1u32..10,
+        b in 1u32..8,
+        amp in 0.0f64..0.2,
+        seed in proptest::prelude::any::<u64>(),
+        picks in proptest::collection::vec(0.0f64..1.0, 1..5),
+    ) {
+        let m0 = super::jittered(&super::random_mesh(kind, a, b), amp, seed);
+        let baked = bake(&m0, None, &BakeOptions::default(), None).unwrap();
+        let mut lod = Lod::from_bytes(baked.bytes).unwrap();
+        let (lo, hi) = (lod.base_quads(), lod.full_quads());
+        let mut quads: Vec<usize> = picks.iter().map(|t| lo + (t * (hi - lo) as f64) as usize).collect();
+        quads.push(hi);
+        quads.sort_unstable_by(|x, y| y.cmp(x));
+        quads.dedup();
+        let mut levels = Vec::new();
+        for (i, &n) in quads.iter().enumerate() {
+            lod.set_quad_count(n).unwrap();
+            let want_quads = lod.quads().to_vec();
+            let l = lod.glb_level(n, format!("L{i}")).unwrap();
+            proptest::prop_assert_eq!(l.triangles.len(), 2 * n);
+            for (q, t) in want_quads.iter().zip(l.triangles.chunks(2)) {
+                let on02 = t == [[q[0], q[1], q[2]], [q[0], q[2], q[3]]];
+                let on13 = t == [[q[0], q[1], q[3]], [q[1], q[2], q[3]]];
+                proptest::prop_assert!(on02 || on13, "quad {:?} as {:?}", q, t);
+            }
+            levels.push(l);
+        }
+        let errors: Vec<f32> = levels.iter().map(|l| l.error).collect();
+        let mut cov = glb::screen_coverage(&errors, 1.0, 1.0, 1080.0, 16.0 / 9.0);
+        // as `quadlod export` does: drop levels that would never show
+        let mut i = 1;
+        while i < levels.len() {
+            if cov[i] >= cov[i - 1] {
+                levels.remove(i);
+                cov.remove(i - 1);
+            } else {
+                i += 1;
+            }
+        }
+        if levels.len() == 1 {
+            cov.clear();
+        }
+        let bytes = glb::encode(&levels, &cov).unwrap();
+        let g = gltf::Gltf::from_slice(&bytes).unwrap();
+        let blob = g.blob.as_deref().unwrap();
+        proptest::prop_assert_eq!(g.nodes().count(), levels.len());
+        for (node, l) in g.nodes().zip(&levels) {
+            let prim = node.mesh().unwrap().primitives().next().unwrap();
+            let r = prim.reader(|_| Some(blob));
+            let idx: Vec<u32> = r.read_indices().unwrap().into_u32().collect();
+            proptest::prop_assert_eq!(idx, l.triangles.iter().flatten().copied().collect::<Vec<_>>());
+            let pos: Vec<[f32; 3]> = r.read_positions().unwrap().collect();
+            proptest::prop_assert_eq!(&pos, &l.positions);
+        }
+    }
+}
