@@ -312,6 +312,37 @@ pub fn screen_coverage(errors: &[f32], radius: f64, pixel_error: f64, viewport_h
     out
 }
 
+/// The screen coverages of a chain by [`screen_coverage`]'s model, with the bounding sphere
+/// of the finest level (`levels[0]`, finest first): levels that would never show (a coverage
+/// not below the one before) are removed from `levels`, and returned with the quads of
+/// each. The coverages are then what [`encode`] takes (none for a single level).
+pub fn chain_coverage(
+    levels: &mut Vec<GlbLevel>,
+    pixel_error: f64,
+    viewport_height: f64,
+    aspect: f64,
+) -> (Vec<f32>, Vec<usize>) {
+    let Some(first) = levels.first() else { return (Vec::new(), Vec::new()) };
+    let (lo, hi) = bounds(&first.positions);
+    let radius = 0.5 * (0..3).map(|a| (hi[a] as f64 - lo[a] as f64).powi(2)).sum::<f64>().sqrt();
+    let errors: Vec<f32> = levels.iter().map(|l| l.error).collect();
+    let mut coverage = screen_coverage(&errors, radius, pixel_error, viewport_height, aspect);
+    let mut dropped = Vec::new();
+    let mut i = 1;
+    while i < levels.len() {
+        if coverage[i] >= coverage[i - 1] {
+            dropped.push(levels.remove(i).quads);
+            coverage.remove(i - 1);
+        } else {
+            i += 1;
+        }
+    }
+    if levels.len() == 1 {
+        coverage.clear();
+    }
+    (coverage, dropped)
+}
+
 fn check_coverage(levels: usize, coverage: &[f32]) -> Result<(), String> {
     if levels == 1 {
         return if coverage.is_empty() { Ok(()) } else { Err("a single level takes no screen coverage".into()) };

@@ -305,21 +305,11 @@ proptest::proptest! {
             }
             levels.push(l);
         }
-        let errors: Vec<f32> = levels.iter().map(|l| l.error).collect();
-        let mut cov = glb::screen_coverage(&errors, 1.0, 1.0, 1080.0, 16.0 / 9.0);
-        // as `quadlod export` does: drop levels that would never show
-        let mut i = 1;
-        while i < levels.len() {
-            if cov[i] >= cov[i - 1] {
-                levels.remove(i);
-                cov.remove(i - 1);
-            } else {
-                i += 1;
-            }
-        }
-        if levels.len() == 1 {
-            cov.clear();
-        }
+        let n = levels.len();
+        let (cov, dropped) = glb::chain_coverage(&mut levels, 1.0, 1080.0, 16.0 / 9.0);
+        proptest::prop_assert_eq!(levels.len() + dropped.len(), n);
+        proptest::prop_assert!(cov.is_empty() || cov.len() == levels.len() && cov.last() == Some(&0.0));
+        proptest::prop_assert!(cov.windows(2).all(|w| w[1] < w[0]), "{:?}", cov);
         let bytes = glb::encode(&levels, &cov).unwrap();
         let g = gltf::Gltf::from_slice(&bytes).unwrap();
         let blob = g.blob.as_deref().unwrap();

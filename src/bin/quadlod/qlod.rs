@@ -229,7 +229,7 @@ pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
         let l = lod.glb_level(n, format!("{stem}_LOD{i}")).with_context(|| format!("{}", args.input.display()))?;
         levels.push(l);
     }
-    let mut coverage = match &args.coverage {
+    let coverage = match &args.coverage {
         Some(c) if c.len() != levels.len() => {
             let q: Vec<String> = levels.iter().map(|l| thousands(l.quads)).collect();
             bail!(
@@ -240,37 +240,15 @@ pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
             )
         }
         Some(c) => c.clone(),
-        None if levels.len() == 1 => Vec::new(),
         None => {
-            // the bounding sphere of the finest level
-            let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-            for p in &levels[0].positions {
-                for a in 0..3 {
-                    lo[a] = lo[a].min(p[a] as f64);
-                    hi[a] = hi[a].max(p[a] as f64);
-                }
+            let (c, dropped) =
+                io::glb::chain_coverage(&mut levels, args.pixel_error, args.viewport_height, args.aspect);
+            for n in dropped {
+                eprintln!("  (level {} quads dropped: it would never show)", thousands(n));
             }
-            let radius = 0.5 * (0..3).map(|a| (hi[a] - lo[a]).powi(2)).sum::<f64>().sqrt();
-            let errors: Vec<f32> = levels.iter().map(|l| l.error).collect();
-            io::glb::screen_coverage(&errors, radius, args.pixel_error, args.viewport_height, args.aspect)
+            c
         }
     };
-    if args.coverage.is_none() {
-        // a level whose coverage is not below the one before would never show
-        let mut i = 1;
-        while i < levels.len() {
-            if coverage[i] >= coverage[i - 1] {
-                eprintln!("  (level {} quads dropped: it would never show)", thousands(levels[i].quads));
-                levels.remove(i);
-                coverage.remove(i - 1);
-            } else {
-                i += 1;
-            }
-        }
-        if levels.len() == 1 {
-            coverage.clear();
-        }
-    }
     io::glb::write(&args.output, &levels, &coverage)?;
     let size = std::fs::metadata(&args.output).map_or(0, |m| m.len() as usize);
     let kind =
