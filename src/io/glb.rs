@@ -9,9 +9,28 @@
 //! level, decreasing, the last 0: level `i` is shown while the object covers at least
 //! `coverage[i]` of the screen, and the coarsest is never hidden (as the `MSFT_lod`
 //! extension's README defines them; Babylon.js, for one, reads `MSFT_lod` to load the
-//! levels progressively, coarsest first, and does not select by coverage). The extension is used, not
-//! required, so a viewer without it shows the finest level. Each level's node also carries
+//! levels progressively, coarsest first, and does not select by coverage). The extension is
+//! used, not required, so a viewer without it shows the finest level. Each level's node also carries
 //! `extras` `{"quads", "vertices", "error"}`.
+//!
+//! A chain from a `.qlod` file, as `quadlod export` writes it:
+//! ```
+//! use quadlod::{format::{bake, BakeOptions}, io::glb, lod::Lod, QuadMesh};
+//! # let p: Vec<glam::DVec3> = (0..=8).flat_map(|j| (0..=8).map(move |i| glam::DVec3::new(i as f64, j as f64, ((i * j) % 3) as f64 * 0.1))).collect();
+//! # let f: Vec<[u32; 4]> = (0..8).flat_map(|j| (0..8).map(move |i| [j * 9 + i, j * 9 + i + 1, (j + 1) * 9 + i + 1, (j + 1) * 9 + i])).collect();
+//! # let mesh = QuadMesh::from_faces(p, &f)?;
+//! let file = bake(&mesh, None, &BakeOptions::default(), None)?.bytes; // or Lod::open(path)
+//! let mut lod = Lod::from_bytes(file)?;
+//! let mut levels = Vec::new();
+//! for (i, n) in lod.chain_quads(3, 0.25).into_iter().enumerate() {
+//!     levels.push(lod.glb_level(n, format!("LOD{i}"))?);
+//! }
+//! // coverages for a 1-pixel error on a 1080-pixel-high 16:9 viewport
+//! let (coverage, _dropped) = glb::chain_coverage(&mut levels, 1.0, 1080.0, 16.0 / 9.0);
+//! let bytes = glb::encode(&levels, &coverage)?; // or glb::write(path, ..)
+//! assert_eq!(&bytes[..4], b"glTF");
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 //!
 //! # Why hand-written
 //! The `gltf` crate's JSON types do not model `MSFT_lod` or extras without pulling in its
