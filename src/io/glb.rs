@@ -636,6 +636,48 @@ mod tests {
         assert_eq!(t[4..], [[1, 6, 7], [6, 3, 7]], "1-3 is the first quad's diagonal");
     }
 
+    proptest::proptest! {
+        /// Any level data: an error or a file the `gltf` crate reads back, never a panic.
+        #[test]
+        fn any_levels_encode_or_fail_cleanly(
+            raw in proptest::collection::vec(
+                (proptest::collection::vec(proptest::prop_oneof![
+                    4 => [-10f32..10.0, -10f32..10.0, -10f32..10.0],
+                    1 => proptest::prelude::any::<[f32; 3]>(),
+                ], 0..12),
+                 proptest::collection::vec([0u32..14, 0u32..14, 0u32..14], 0..12),
+                 proptest::prelude::any::<f32>()),
+                0..4),
+            coverage in proptest::collection::vec(proptest::prelude::any::<f32>(), 0..5),
+            wrap in proptest::bool::weighted(0.8),
+        ) {
+            let levels: Vec<GlbLevel> = raw
+                .into_iter()
+                .enumerate()
+                .map(|(i, (positions, mut triangles, error))| {
+                    if wrap {
+                        // mostly indices in range, so that some levels are written
+                        let n = positions.len().max(1) as u32;
+                        triangles.iter_mut().flatten().for_each(|v| *v %= n);
+                    }
+                    GlbLevel { name: format!("L{i}"), positions, triangles, quads: 0, error }
+                })
+                .collect();
+            // a single level takes no coverage: mostly give it none
+            let coverage = if levels.len() == 1 && wrap { Vec::new() } else { coverage };
+            if let Ok(bytes) = encode(&levels, &coverage) {
+                let g = gltf::Gltf::from_slice(&bytes).unwrap();
+                proptest::prop_assert_eq!(g.nodes().count(), levels.len());
+                let blob = g.blob.as_deref().unwrap();
+                for (m, l) in g.meshes().zip(&levels) {
+                    let prim = m.primitives().next().unwrap();
+                    let r = prim.reader(|_| Some(blob));
+                    proptest::prop_assert_eq!(r.read_positions().unwrap().collect::<Vec<_>>(), l.positions.clone());
+                }
+            }
+        }
+    }
+
     #[test]
     fn normals_are_unit_and_face_out() {
         let n = normals(&square("a"));
