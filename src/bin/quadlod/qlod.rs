@@ -85,8 +85,8 @@ pub struct ExportArgs {
     /// ... on a viewport this many pixels high ...
     #[arg(long, default_value_t = 1080.0, value_name = "H")]
     pub viewport_height: f64,
-    /// ... with this width / height ratio.
-    #[arg(long, default_value_t = 16.0 / 9.0, value_name = "A")]
+    /// ... with this width / height ratio (a number, or W:H).
+    #[arg(long, default_value = "16:9", value_parser = parse_aspect, value_name = "A")]
     pub aspect: f64,
     /// Instead of the model: the screen coverage of each level, decreasing, the last 0.
     #[arg(long, value_name = "C,C,..", value_delimiter = ',', conflicts_with_all = ["pixel_error", "viewport_height", "aspect"])]
@@ -176,6 +176,20 @@ pub fn extract(args: &ExtractArgs) -> anyhow::Result<()> {
         lod.error_at(n)
     );
     Ok(())
+}
+
+/// An aspect ratio given as a number or as `W:H`.
+fn parse_aspect(s: &str) -> Result<f64, String> {
+    let bad = || format!("{s:?} is not an aspect ratio (a number, or W:H such as 16:9)");
+    let x = match s.split_once(':') {
+        Some((w, h)) => w.trim().parse::<f64>().map_err(|_| bad())? / h.trim().parse::<f64>().map_err(|_| bad())?,
+        None => s.trim().parse::<f64>().map_err(|_| bad())?,
+    };
+    if x.is_finite() && x > 0.0 {
+        Ok(x)
+    } else {
+        Err(bad())
+    }
 }
 
 /// `quadlod export`.
