@@ -332,9 +332,15 @@ impl Lod {
         })
     }
 
-    /// [`Self::triangles`], each quad's diagonal then chosen by
-    /// [`crate::io::glb::QuadSplitter`] so that no triangle folds (see [`Self::glb_level`]).
-    fn triangles_unfolded(&self) -> Vec<[u32; 3]> {
+    /// A triangle index buffer of the current level that does not fold: quad `f` gives
+    /// triangles `2f` and `2f + 1` as in [`Self::triangles`], but a quad at an interior
+    /// doublet is split through it, and no quad on a diagonal that is an edge already or an
+    /// earlier quad's diagonal when the other is free (where the shorter diagonals would put
+    /// one triangle twice, or three on an edge). A quad's split here depends on its
+    /// neighbours, so the buffer must be rebuilt whole after a change, not patched with
+    /// [`Self::write_triangles`] over [`Self::take_changes`]' ranges. O(n log n).
+    #[must_use]
+    pub fn triangles_unfolded(&self) -> Vec<[u32; 3]> {
         let splitter = crate::io::glb::QuadSplitter::new(self.vertex_count(), || self.quads().iter().map(|q| &q[..]));
         let plain = self.triangles();
         splitter.split_all(plain.chunks_exact(2).zip(self.quads()).map(|(t, &q)| (q, t[0] == [q[0], q[1], q[2]])))
