@@ -214,6 +214,15 @@ impl OpSink for Tee<'_, '_> {
     }
 }
 
+/// Stops a pass's error sampler when dropped (see `bake_observed`).
+struct Sampling<'a>(&'a mut writer::Pass);
+
+impl Drop for Sampling<'_> {
+    fn drop(&mut self) {
+        self.0.stop_sampling();
+    }
+}
+
 /// Records a [`Batches`] sends at once.
 const BATCH: usize = 8192;
 
@@ -404,10 +413,13 @@ pub fn bake_observed(
         let measured = std::thread::scope(|sc| {
             let (tx, rx) = std::sync::mpsc::sync_channel(1);
             let worker = sc.spawn(move || writer::measure_samples(&full_pts, rx));
-            pass.sample_to(tx);
-            replay.send(&mut pass);
-            pass.finish();
-            pass.stop_sampling();
+            // (the guard stops the sampler also if the pass panics, so that the worker ends
+            // and the scope can join it)
+            let sampling = Sampling(&mut pass);
+            sampling.0.sample_to(tx);
+            replay.send(sampling.0);
+            sampling.0.finish();
+            drop(sampling);
             worker.join()
         })
         .map_err(|_| BakeError::Internal { quads: 0, detail: "the error sampler panicked".into() })?;
