@@ -139,10 +139,12 @@ impl Streams {
     /// The chunk's bytes (spec §10): the table of stream lengths, then each non-empty
     /// stream, as a zstd frame where that is shorter; the streams are left empty.
     pub fn take_chunk(&mut self, level: i32) -> std::io::Result<Vec<u8>> {
-        // a stream that zstd does not make smaller is stored as it is
+        // a stream that zstd does not make smaller is stored as it is (the streams are
+        // compressed in parallel, each alone: the same bytes for any thread count)
+        use rayon::prelude::*;
         let frames: Vec<Vec<u8>> = self
             .s
-            .iter()
+            .par_iter()
             .map(|s| zstd::bulk::compress(s, level).map(|z| if z.len() < s.len() { z } else { s.clone() }))
             .collect::<std::io::Result<_>>()?;
         let mut out = Vec::new();
