@@ -1,32 +1,13 @@
 //! Pictures end to end: the public render API writing real files, and `quadlod render`.
 
+use crate::common::TempDir;
 use glam::DVec3;
 use quadlod::render::{render, render_sheet, Image, RenderOptions, View};
 use quadlod::PolyMesh;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// A fresh directory under the system temp dir, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> TempDir {
-        let dir = std::env::temp_dir().join(format!("quadlod-render-{name}-{}", std::process::id()));
-        std::fs::remove_dir_all(&dir).ok();
-        std::fs::create_dir_all(&dir).unwrap();
-        TempDir(dir)
-    }
-    fn path(&self, file: &str) -> PathBuf {
-        self.0.join(file)
-    }
-}
-
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        std::fs::remove_dir_all(&self.0).ok();
-    }
-}
-
 /// A quad sphere: the six faces of a cube, each an `n × n` grid, projected to the sphere.
 fn quad_sphere(n: u32) -> PolyMesh {
     let mut pos = Vec::new();
@@ -85,7 +66,7 @@ fn write_obj(path: &Path, m: &PolyMesh) {
 
 #[test]
 fn written_png_decodes_to_the_rendered_pixels() {
-    let dir = TempDir::new("png");
+    let dir = TempDir::new("render-png");
     let opts = RenderOptions { width: 200, height: 150, valence: true, ..RenderOptions::default() };
     let img = render(&quad_sphere(6), &opts).unwrap();
     let path = dir.path("sphere.png");
@@ -128,7 +109,7 @@ fn quadlod() -> Command {
 
 #[test]
 fn cli_renders_one_mesh_and_a_sheet() {
-    let dir = TempDir::new("cli");
+    let dir = TempDir::new("render-cli");
     let (a, b) = (dir.path("a.obj"), dir.path("b.obj"));
     write_obj(&a, &quad_sphere(3));
     write_obj(&b, &quad_sphere(6));
@@ -174,7 +155,7 @@ fn cli_renders_one_mesh_and_a_sheet() {
 
 #[test]
 fn cli_reports_usage_and_input_errors() {
-    let dir = TempDir::new("cli-errors");
+    let dir = TempDir::new("render-cli-errors");
     let out = dir.path("x.png");
     let run = |args: &[&str]| quadlod().args(args).output().unwrap();
     let usage = run(&["render", "m.obj", "-o", out.to_str().unwrap(), "--size", "0x5"]);

@@ -196,10 +196,10 @@ pub fn view_digest(quads: &[[u32; 4]], positions: &[[i32; 3]], vertex_origin: &[
     faces.chain(verts).fold(0u64, u64::wrapping_add)
 }
 
-/// The first pass's sink: the writer's pass, the observer, and a copy of the log for the
-/// second pass.
+/// The simplifier's sink during a bake: the writer's first pass (or a [`Forward`] to it),
+/// the observer, and a copy of the log for the second pass.
 struct Tee<'a, 'b> {
-    a: &'a mut writer::Pass,
+    a: &'a mut dyn OpSink,
     b: Option<&'b mut dyn OpSink>,
     replay: &'a mut Replay,
 }
@@ -223,18 +223,17 @@ impl Drop for Sampling<'_> {
     }
 }
 
-/// Records a [`Batches`] sends at once.
+/// Records a [`Forward`] sends at once.
 const BATCH: usize = 8192;
 
-/// As [`Tee`], with the first pass on another thread: its records go there in batches.
-struct Batches<'a, 'b> {
+/// The first pass's side of a [`Tee`] when that pass runs on another thread: the records
+/// go there in batches.
+struct Forward {
     tx: std::sync::mpsc::SyncSender<Vec<Record>>,
     batch: Vec<Record>,
-    b: Option<&'b mut dyn OpSink>,
-    replay: &'a mut Replay,
 }
 
-impl Batches<'_, '_> {
+impl Forward {
     /// Sends the records kept so far (a stopped first pass has its error, kept there).
     fn flush(&mut self) {
         if !self.batch.is_empty() {
@@ -243,15 +242,11 @@ impl Batches<'_, '_> {
     }
 }
 
-impl OpSink for Batches<'_, '_> {
+impl OpSink for Forward {
     fn record(&mut self, r: &Record) {
         self.batch.push(r.clone());
         if self.batch.len() == BATCH {
             self.flush();
-        }
-        self.replay.record(r);
-        if let Some(b) = self.b.as_deref_mut() {
-            b.record(r);
         }
     }
 }
@@ -384,10 +379,11 @@ pub fn bake_observed(
                     normals.extend(first.survey.as_ref(), normal_at);
                 }
             });
-            let mut tee = Batches { tx, batch: Vec::with_capacity(BATCH), b: observer, replay: &mut replay };
+            let mut forward = Forward { tx, batch: Vec::with_capacity(BATCH) };
+            let mut tee = Tee { a: &mut forward, b: observer, replay: &mut replay };
             let report = s.run(target, &mut tee, progress);
-            tee.flush();
-            drop(tee);
+            forward.flush();
+            drop(forward);
             worker.join().map(|()| report)
         })
         .map_err(|_| BakeError::Internal { quads: 0, detail: "the first pass panicked".into() })?

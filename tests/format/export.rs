@@ -1,7 +1,7 @@
 //! `quadlod export` and `io::glb`: a chain of levels of a `.qlod` file as one GLB, linked by
 //! `MSFT_lod`, read back with the `gltf` crate.
 
-use crate::common;
+use crate::common::{self, TempDir};
 use quadlod::format::{bake, BakeOptions};
 use quadlod::io::{self, glb};
 use quadlod::lod::Lod;
@@ -17,25 +17,6 @@ fn quadlod(args: &[OsString]) -> (i32, String) {
 
 fn args(a: &[&dyn AsRef<std::ffi::OsStr>]) -> Vec<OsString> {
     a.iter().map(|x| x.as_ref().to_owned()).collect()
-}
-
-struct Dir(PathBuf);
-
-impl Dir {
-    fn new(tag: &str) -> Dir {
-        let d = std::env::temp_dir().join(format!("qlod-export-{tag}-{}", std::process::id()));
-        std::fs::create_dir_all(&d).unwrap();
-        Dir(d)
-    }
-    fn join(&self, name: &str) -> PathBuf {
-        self.0.join(name)
-    }
-}
-
-impl Drop for Dir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
 }
 
 /// One level as the GLB holds it.
@@ -67,19 +48,19 @@ fn read_glb(path: &Path) -> (serde_json::Value, Vec<Read>) {
     (serde_json::from_slice(&bytes[20..20 + json_len]).unwrap(), levels)
 }
 
-fn baked(dir: &Dir, m0: &QuadMesh) -> PathBuf {
-    let path = dir.join("m.qlod");
+fn baked(dir: &TempDir, m0: &QuadMesh) -> PathBuf {
+    let path = dir.path("m.qlod");
     std::fs::write(&path, bake(m0, None, &BakeOptions::default(), None).unwrap().bytes).unwrap();
     path
 }
 
 #[test]
 fn an_exported_chain_is_the_levels_linked_by_msft_lod() {
-    let dir = Dir::new("chain");
+    let dir = TempDir::new("export-chain");
     let file = baked(&dir, &common::wavy(16, 0.6));
     let mut lod = Lod::open(&file).unwrap();
     let (full, base) = (lod.full_quads(), lod.base_quads());
-    let out = dir.join("m.glb");
+    let out = dir.path("m.glb");
     let quads = format!("{},{},{}", base, full / 3, full);
     let (code, err) = quadlod(&args(&[&"export", &file, &"-o", &out, &"--quads", &quads]));
     assert_eq!(code, 0, "{err}");
@@ -121,12 +102,12 @@ fn an_exported_chain_is_the_levels_linked_by_msft_lod() {
 /// A mesh input is baked first, as `quadlod bake` would: the same file results.
 #[test]
 fn a_mesh_input_is_baked_first() {
-    let dir = Dir::new("mesh");
+    let dir = TempDir::new("export-mesh");
     let m0 = common::wavy(10, 0.5);
     let file = baked(&dir, &m0);
-    let obj = dir.join("m.obj");
+    let obj = dir.path("m.obj");
     io::write_mesh(&obj, &m0.to_poly(), &Default::default()).unwrap();
-    let (a, b) = (dir.join("a.glb"), dir.join("b.glb"));
+    let (a, b) = (dir.path("a.glb"), dir.path("b.glb"));
     for (input, out) in [(&file, &a), (&obj, &b)] {
         let (code, err) = quadlod(&args(&[&"-q", &"export", input, &"-o", out]));
         assert_eq!(code, 0, "{err}");
@@ -136,13 +117,13 @@ fn a_mesh_input_is_baked_first() {
 
 #[test]
 fn the_default_chain_quarters_the_quads_and_one_level_is_a_plain_mesh() {
-    let dir = Dir::new("default");
+    let dir = TempDir::new("export-default");
     let file = baked(&dir, &common::cube(8, true));
     let lod = Lod::open(&file).unwrap();
     let want = lod.chain_quads(4, 0.25);
     assert_eq!(want[0], lod.full_quads());
     assert!(want.windows(2).all(|w| w[1] < w[0] && w[1] as f64 >= 0.2 * w[0] as f64), "{want:?}");
-    let out = dir.join("d.glb");
+    let out = dir.path("d.glb");
     let (code, err) = quadlod(&args(&[&"export", &file, &"-o", &out]));
     assert_eq!(code, 0, "{err}");
     let (doc, levels) = read_glb(&out);
@@ -153,7 +134,7 @@ fn the_default_chain_quarters_the_quads_and_one_level_is_a_plain_mesh() {
         (0..got.len()).map(|i| doc["nodes"][i]["extras"]["error"].as_f64().unwrap() as f32).collect();
     assert!(errors.windows(2).all(|w| w[1] > w[0]), "{errors:?}");
 
-    let one = dir.join("one.glb");
+    let one = dir.path("one.glb");
     let (code, err) = quadlod(&args(&[&"export", &file, &"-o", &one, &"--quads", &"40"]));
     assert_eq!(code, 0, "{err}");
     let (doc, levels) = read_glb(&one);
@@ -203,7 +184,7 @@ fn a_doublet_is_not_folded() {
     f.push([a, b, c, v]);
     f.push([a, v, c, d]);
     let m0 = QuadMesh::from_faces(p, &f).unwrap();
-    let dir = Dir::new("doublet");
+    let dir = TempDir::new("export-doublet");
     let file = baked(&dir, &m0);
     let mut lod = Lod::open(&file).unwrap();
     lod.set_quad_count(lod.full_quads()).unwrap();
@@ -227,16 +208,16 @@ fn a_doublet_is_not_folded() {
 
 #[test]
 fn bad_exports_fail_naming_the_problem_and_write_nothing() {
-    let dir = Dir::new("bad");
+    let dir = TempDir::new("export-bad");
     let file = baked(&dir, &common::grid(6, 5));
-    let out = dir.join("x.glb");
+    let out = dir.path("x.glb");
     let cases: Vec<(Vec<OsString>, &str)> = vec![
-        (args(&[&"export", &file, &"-o", &dir.join("x.obj")]), "must be .glb"),
+        (args(&[&"export", &file, &"-o", &dir.path("x.obj")]), "must be .glb"),
         (args(&[&"export", &file, &"-o", &out, &"--ratio", &"1.5"]), "--ratio"),
         (args(&[&"export", &file, &"-o", &out, &"--pixel-error", &"0"]), "--pixel-error"),
         (args(&[&"export", &file, &"-o", &out, &"--quads", &"30,10", &"--coverage", &"0.5"]), "screen coverages"),
         (args(&[&"export", &file, &"-o", &out, &"--quads", &"30,10", &"--coverage", &"0.5,0.1"]), "must be 0"),
-        (args(&[&"export", &dir.join("none.qlod"), &"-o", &out]), "none.qlod"),
+        (args(&[&"export", &dir.path("none.qlod"), &"-o", &out]), "none.qlod"),
     ];
     for (a, want) in cases {
         let (code, err) = quadlod(&a);
@@ -245,21 +226,21 @@ fn bad_exports_fail_naming_the_problem_and_write_nothing() {
         assert!(!out.exists(), "{a:?}");
     }
     // a broken mesh input: an error naming it and the line
-    let nan = dir.join("nan.obj");
+    let nan = dir.path("nan.obj");
     std::fs::write(&nan, "v 0 0 0\nv 1 nan 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
     let (code, err) = quadlod(&args(&[&"export", &nan, &"-o", &out]));
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("nan.obj: line 2"), "{err}");
     assert!(!out.exists());
     // never over the input, even one named .glb
-    let odd = dir.join("q.glb");
+    let odd = dir.path("q.glb");
     std::fs::copy(&file, &odd).unwrap();
-    let (code, err) = quadlod(&args(&[&"export", &odd, &"-o", &dir.join(".").join("q.glb")]));
+    let (code, err) = quadlod(&args(&[&"export", &odd, &"-o", &dir.path(".").join("q.glb")]));
     assert_eq!(code, 1, "{err}");
     assert!(err.contains("refusing to overwrite"), "{err}");
     assert_eq!(std::fs::read(&odd).unwrap(), std::fs::read(&file).unwrap());
     // a truncated file: an error naming it, no output, and the old output kept
-    let cut = dir.join("cut.qlod");
+    let cut = dir.path("cut.qlod");
     let bytes = std::fs::read(&file).unwrap();
     std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
     std::fs::write(&out, b"old").unwrap();

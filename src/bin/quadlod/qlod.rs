@@ -194,7 +194,7 @@ fn parse_aspect(s: &str) -> Result<f64, String> {
 
 /// `quadlod export`.
 pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
-    if !args.output.extension().and_then(|e| e.to_str()).is_some_and(|e| e.eq_ignore_ascii_case("glb")) {
+    if io::Format::from_path(&args.output) != Some(io::Format::Glb) {
         bail!("{}: the output extension must be .glb", args.output.display());
     }
     check_distinct(&args.input, &args.output)?;
@@ -230,7 +230,7 @@ pub fn export(args: &ExportArgs, ctx: &Ctx) -> anyhow::Result<()> {
     };
     let mut quads = match &args.quads {
         Some(q) => q.iter().map(|&n| n.clamp(lod.base_quads(), lod.full_quads())).collect(),
-        None => lod.chain_quads(args.lods.max(1), args.ratio),
+        None => lod.chain_quads(args.lods, args.ratio),
     };
     quads.sort_unstable_by(|a, b| b.cmp(a));
     quads.dedup();
