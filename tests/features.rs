@@ -336,3 +336,56 @@ proptest! {
         prop_assert!(out.quad_count() >= 1);
     }
 }
+
+/// `simplify --features` and `--sizing` with malformed side files: exit 1, an error naming the
+/// side file, the line and what is wrong, and no output; with good files the run succeeds.
+#[test]
+fn malformed_side_files_are_refused_by_name_and_line() {
+    let dir = common::TempDir::new("side-files");
+    let mesh = dir.path("grid.obj");
+    let g = common::grid(4, 4);
+    let mut obj = String::new();
+    for p in g.positions() {
+        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for q in g.faces() {
+        obj += &format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
+    }
+    std::fs::write(&mesh, obj).unwrap();
+    let n = g.vertex_count();
+    let side = dir.path("side.txt");
+    let out = dir.path("out.obj");
+    let run = |flag: &str, text: &str| {
+        std::fs::write(&side, text).unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod"))
+            .args(["-q", "simplify"])
+            .arg(&mesh)
+            .args(["--quads", "4", flag])
+            .arg(&side)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let ones = vec!["1"; n].join(" ");
+    for (flag, text, want) in [
+        ("--features", "0 1 2\n3 x\n".to_string(), "line 2: \"x\" is not a vertex index"),
+        ("--features", format!("0 {n}\n"), &*format!("line 1: vertex {n} does not exist")),
+        ("--features", "# c\n\n4 4\n".to_string(), "line 3: a polyline needs at least two vertices"),
+        ("--sizing", format!("{ones} 1\n"), &*format!("density map has {} values, the mesh has {n} vertices", n + 1)),
+        ("--sizing", "1 2\n-3".to_string(), "line 2: value 3 is -3 (must be a positive finite number)"),
+        ("--sizing", "1 2 1e400x".to_string(), "line 1: value 3 (\"1e400x\") is not a number"),
+    ] {
+        let (code, err) = run(flag, &text);
+        assert_eq!(code, Some(1), "{flag} {text:?}: {err}");
+        assert!(err.contains("side.txt") && err.contains(want), "{flag} {text:?}: {err}");
+        assert!(!out.exists(), "{flag} {text:?} wrote an output");
+    }
+    let (code, err) = run("--features", "0 1 2 3 # the bottom row\n");
+    assert_eq!(code, Some(0), "{err}");
+    std::fs::remove_file(&out).unwrap();
+    let (code, err) = run("--sizing", &format!("# lambda\n{ones}\n"));
+    assert_eq!(code, Some(0), "{err}");
+    assert!(out.exists());
+}

@@ -23,6 +23,26 @@ pub enum DensityError {
         /// The value.
         value: f64,
     },
+    /// A token of a density file is not a number.
+    #[error("line {line}: value {index} ({token:?}) is not a number")]
+    NotANumber {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based number of the value in the file.
+        index: usize,
+        /// The token (at most 40 characters of it).
+        token: String,
+    },
+    /// A value of a density file is not positive and finite.
+    #[error("line {line}: value {index} is {value} (must be a positive finite number)")]
+    NotPositive {
+        /// 1-based line number.
+        line: usize,
+        /// 1-based number of the value in the file (the vertex is one less).
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// The map has the wrong length.
     #[error("density map has {found} values, the mesh has {expected} vertices")]
     WrongLength {
@@ -31,6 +51,41 @@ pub enum DensityError {
         /// Vertices of the mesh.
         expected: usize,
     },
+}
+
+/// Parses a density file (`--sizing FILE`): whitespace-separated numbers, one per vertex of
+/// the input mesh in file order (any layout: one per line, or several); `#` starts a comment
+/// that runs to the end of its line. The values must be positive and finite and there must be
+/// exactly `vertex_count` of them.
+///
+/// ```
+/// use quadlod::features::parse_density;
+/// assert_eq!(parse_density("# lambda\n0.5 1\n2  # last\n", 3).unwrap(), vec![0.5, 1.0, 2.0]);
+/// assert!(parse_density("1 x 2", 3).unwrap_err().to_string().contains("value 2 (\"x\")"));
+/// ```
+///
+/// # Errors
+/// [`DensityError::NotANumber`] and [`DensityError::NotPositive`] naming the line and the
+/// value, [`DensityError::WrongLength`].
+pub fn parse_density(text: &str, vertex_count: usize) -> Result<Vec<f64>, DensityError> {
+    let mut out = Vec::with_capacity(vertex_count.min(text.len() / 2 + 1));
+    for (k, raw) in text.lines().enumerate() {
+        for tok in raw.split('#').next().unwrap_or("").split_whitespace() {
+            let x: f64 = tok.parse().map_err(|_| DensityError::NotANumber {
+                line: k + 1,
+                index: out.len() + 1,
+                token: tok.chars().take(40).collect(),
+            })?;
+            if !(x.is_finite() && x > 0.0) {
+                return Err(DensityError::NotPositive { line: k + 1, index: out.len() + 1, value: x });
+            }
+            out.push(x);
+        }
+    }
+    if out.len() != vertex_count {
+        return Err(DensityError::WrongLength { found: out.len(), expected: vertex_count });
+    }
+    Ok(out)
 }
 
 /// Ratio between the largest and the smallest `lambda` after [`curvature_density`]'s clamp.
@@ -177,6 +232,25 @@ mod tests {
         let mut bad = vec![1.0; m.vertex_count()];
         bad[7] = -1.0;
         assert_eq!(Density::new(bad, &m), Err(DensityError::BadValue { vertex: 7, value: -1.0 }));
+    }
+
+    #[test]
+    fn density_files_parse_with_comments_and_name_what_is_wrong() {
+        assert_eq!(parse_density("1\n\n  2.5 3e-1 # c\n#only\n4", 4).unwrap(), vec![1.0, 2.5, 0.3, 4.0]);
+        assert_eq!(parse_density("", 0).unwrap(), Vec::<f64>::new());
+        assert_eq!(
+            parse_density("1 2\n3 four", 4),
+            Err(DensityError::NotANumber { line: 2, index: 4, token: "four".into() })
+        );
+        assert_eq!(parse_density("1 0 2", 3), Err(DensityError::NotPositive { line: 1, index: 2, value: 0.0 }));
+        assert!(matches!(parse_density("1\nNaN", 2), Err(DensityError::NotPositive { line: 2, index: 2, .. })));
+        assert!(matches!(parse_density("1 -inf", 2), Err(DensityError::NotPositive { line: 1, index: 2, .. })));
+        assert_eq!(parse_density("1 2", 3), Err(DensityError::WrongLength { found: 2, expected: 3 }));
+        let long = "x".repeat(100);
+        match parse_density(&long, 1) {
+            Err(DensityError::NotANumber { token, .. }) => assert_eq!(token.len(), 40),
+            other => panic!("{other:?}"),
+        }
     }
 
     #[test]

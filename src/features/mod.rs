@@ -29,11 +29,12 @@
 //! **Density maps** (Sec. 4.1) give the prescribed ratio `lambda` between the local edge
 //! length and the mean edge length: `lambda = 0.5` asks for edges half as long as average.
 //! [`Density::normalized`] rescales a map so that the area-weighted mean of `1 / lambda^2`
-//! over the surface is 1, which keeps the quad count meaning what it says.
+//! over the surface is 1, which keeps the quad count meaning what it says. A map can be read
+//! from a text file of one number per input vertex ([`parse_density`]).
 
 mod density;
 
-pub use density::{curvature_density, Density, DensityError};
+pub use density::{curvature_density, parse_density, Density, DensityError};
 
 use crate::mesh::TriMesh;
 use glam::DVec3;
@@ -83,7 +84,7 @@ pub enum FeatureError {
     BadIndex {
         /// 1-based line number.
         line: usize,
-        /// The token.
+        /// The token (at most 40 characters of it).
         token: String,
     },
     /// An index names no vertex.
@@ -115,7 +116,8 @@ pub fn parse_polylines(text: &str, positions: &[DVec3]) -> Result<Vec<FeatureLin
         let body = raw.split('#').next().unwrap_or("");
         let mut ids = Vec::new();
         for tok in body.split_whitespace() {
-            let i: u64 = tok.parse().map_err(|_| FeatureError::BadIndex { line, token: tok.to_string() })?;
+            let i: u64 =
+                tok.parse().map_err(|_| FeatureError::BadIndex { line, token: tok.chars().take(40).collect() })?;
             if i as usize >= positions.len() {
                 return Err(FeatureError::OutOfRange { line, index: i, vertex_count: positions.len() });
             }
@@ -124,14 +126,17 @@ pub fn parse_polylines(text: &str, positions: &[DVec3]) -> Result<Vec<FeatureLin
         if ids.is_empty() {
             continue;
         }
-        let closed = ids.len() > 2 && ids[0] == ids[ids.len() - 1];
-        if closed {
+        let mut closed = ids.len() > 2 && ids[0] == ids[ids.len() - 1];
+        ids.dedup();
+        // (a closed line lists its first vertex once: `0 1 2 0 0` is the loop 0 1 2)
+        while closed && ids.len() > 1 && ids[0] == ids[ids.len() - 1] {
             ids.pop();
         }
-        ids.dedup();
         if ids.len() < 2 {
             return Err(FeatureError::TooShort { line });
         }
+        // a loop needs three vertices: `0 1 0` is the segment 0 1
+        closed &= ids.len() > 2;
         out.push(FeatureLine {
             points: ids.iter().map(|&i| positions[i]).collect(),
             closed,
@@ -316,6 +321,59 @@ mod tests {
         assert_eq!(parse_polylines("0 9", &p), Err(FeatureError::OutOfRange { line: 1, index: 9, vertex_count: 8 }));
         assert!(matches!(parse_polylines("1 x", &p), Err(FeatureError::BadIndex { line: 1, .. })));
         assert_eq!(parse_polylines("\n3 3", &p), Err(FeatureError::TooShort { line: 2 }));
+        // a loop lists its first vertex once, and needs three
+        let l = parse_polylines("0 1 2 0 0\n0 0 1 2 0\n1 2 1\n1 2 1 1", &p).unwrap();
+        assert_eq!(
+            l.iter().map(|x| (x.closed, x.points.len())).collect::<Vec<_>>(),
+            [(true, 3), (true, 3), (false, 2), (false, 2)]
+        );
+        assert_eq!(parse_polylines("1 1 1", &p), Err(FeatureError::TooShort { line: 1 }));
+        match parse_polylines(&"7".repeat(100), &p) {
+            Err(FeatureError::BadIndex { token, .. }) => assert_eq!(token.len(), 40),
+            other => panic!("{other:?}"),
+        }
+    }
+
+    proptest::proptest! {
+        /// Written polylines (any spacing, comments, blank lines) parse back to their points,
+        /// written density values to the same bits, and any text parses or fails naming a line.
+        #[test]
+        fn side_files_round_trip_and_never_panic(
+            lines in proptest::collection::vec(proptest::collection::vec(0usize..12, 2..7), 0..6),
+            values in proptest::collection::vec(1e-300f64..1e300, 0..20),
+            sep in "[ \t]{1,3}",
+            junk in "[0-9# \n.eE+-x]{0,40}",
+        ) {
+            let p = pts(12);
+            let mut text = String::from("# user lines\n");
+            let mut want = Vec::new();
+            for l in &lines {
+                let mut ids = l.clone();
+                ids.dedup();
+                let distinct = ids.len() >= 2 && ids[0] != ids[ids.len() - 1];
+                if !distinct {
+                    continue;
+                }
+                text += &ids.iter().map(|i| i.to_string()).collect::<Vec<_>>().join(&sep);
+                text += "  # comment\n\n";
+                want.push(ids.iter().map(|&i| p[i]).collect::<Vec<_>>());
+            }
+            let got = parse_polylines(&text, &p).unwrap();
+            proptest::prop_assert_eq!(got.iter().map(|l| l.points.clone()).collect::<Vec<_>>(), want);
+            proptest::prop_assert!(got.iter().all(|l| !l.closed));
+
+            let printed: String = values.iter().map(|x| format!("{x:?}{sep}")).collect();
+            let back = parse_density(&printed, values.len()).unwrap();
+            proptest::prop_assert_eq!(
+                back.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+                values.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+            );
+
+            if let Err(e) = parse_polylines(&junk, &p) {
+                proptest::prop_assert!(e.to_string().starts_with("line "));
+            }
+            let _ = parse_density(&junk, 3);
+        }
     }
 
     #[test]

@@ -26,7 +26,7 @@ pub struct GuideArgs {
     pub features: Option<PathBuf>,
     /// Variable density: the relative edge length (lambda) at each input vertex, from a PLY
     /// vertex property of that name, or from a text file with one number per input vertex
-    /// (in file order). 0.5 asks for edges half as long as average; the map is normalized
+    /// (in file order, separated by any whitespace; '#' starts a comment). 0.5 asks for edges half as long as average; the map is normalized
     /// so the quad count stays what --quads says.
     #[arg(long, value_name = "PROPERTY|FILE", conflicts_with = "adaptive")]
     pub sizing: Option<String>,
@@ -104,25 +104,25 @@ impl GuideArgs {
 }
 
 /// The `--sizing` values: a vertex property of `raw` named `src`, or a text file `src` with one
-/// number per vertex of `raw` (read from `input`).
+/// number per vertex of `raw` (read from `input`; format: [`features::parse_density`]).
 pub fn read_sizing(src: &str, raw: &quadlod::PolyMesh, input: &Path) -> anyhow::Result<Vec<f64>> {
-    let values: Vec<f64> = if let Some(v) = raw.vertex_scalars.get(src) {
-        v.clone()
+    let n = raw.positions.len();
+    if let Some(v) = raw.vertex_scalars.get(src) {
+        if v.len() != n {
+            bail!("--sizing {src}: {} values for {n} input vertices", v.len());
+        }
+        if let Some(k) = v.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
+            bail!(
+                "--sizing {src}: the property is {} at vertex {k} of {} (must be a positive number)",
+                v[k],
+                input.display()
+            );
+        }
+        Ok(v.clone())
     } else if Path::new(src).exists() {
         let text = std::fs::read_to_string(src).with_context(|| format!("cannot read {src}"))?;
-        let mut out = Vec::new();
-        for (k, tok) in text.split_whitespace().enumerate() {
-            out.push(tok.parse::<f64>().with_context(|| format!("{src}: value {} ({tok:?}) is not a number", k + 1))?);
-        }
-        out
+        features::parse_density(&text, n).with_context(|| format!("--sizing {src} (for {})", input.display()))
     } else {
         bail!("--sizing {src}: neither a vertex property of {} nor a file", input.display());
-    };
-    if values.len() != raw.positions.len() {
-        bail!("--sizing {src}: {} values for {} input vertices", values.len(), raw.positions.len());
     }
-    if let Some(k) = values.iter().position(|x| !(x.is_finite() && *x > 0.0)) {
-        bail!("--sizing {src}: value {} is {} (must be a positive number)", k + 1, values[k]);
-    }
-    Ok(values)
 }
