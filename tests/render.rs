@@ -164,6 +164,31 @@ fn cli_reports_usage_and_input_errors() {
     assert_eq!(missing.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.obj"));
     assert!(!out.exists());
+    // never over an input, never anything but a PNG, never a blank picture of a non-mesh
+    let mesh = dir.path("m.obj");
+    write_obj(&mesh, &quad_sphere(2));
+    let before = std::fs::read(&mesh).unwrap();
+    let m = mesh.to_str().unwrap();
+    for (output, want) in [(m, "the output of render is a PNG"), (&*dir.path("m.qlod").to_string_lossy(), "PNG")] {
+        let o = run(&["render", m, "-o", output]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&o.stderr).contains(want), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    let png = dir.path("in.png");
+    std::fs::write(&png, b"not really").unwrap();
+    let o = run(&["render", png.to_str().unwrap(), "-o", png.to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite the input"));
+    assert_eq!(std::fs::read(&png).unwrap(), b"not really");
+    assert_eq!(std::fs::read(&mesh).unwrap(), before);
+    let empty = dir.path("empty.obj");
+    std::fs::write(&empty, b"# nothing\nvn 0 0 1\n").unwrap();
+    let o = run(&["render", empty.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("empty.obj: no faces to draw"));
+    assert!(!out.exists());
+    let o = quadlod().arg("stats").arg(&empty).output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("empty.obj: no faces to measure"));
     let help = String::from_utf8(run(&["render", "--help"]).stdout).unwrap();
     for flag in ["--output", "--view", "--size", "--no-edges", "--valence", "--columns", "AZ,EL", "WxH"] {
         assert!(help.contains(flag), "--help lacks {flag}:\n{help}");

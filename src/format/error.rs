@@ -63,6 +63,16 @@ pub enum DecodeErrorKind {
         /// The field.
         what: &'static str,
     },
+    /// A header field breaks a rule of the spec other than a plain range.
+    #[error("{what} = {value}: must be {rule}")]
+    Invalid {
+        /// The field.
+        what: &'static str,
+        /// Its value, as text.
+        value: String,
+        /// The rule, e.g. "> 0" or "between vertices_base + steps and vertices_base + 2 * steps".
+        rule: String,
+    },
     /// A reserved bit or field is not zero.
     #[error("{what}: reserved bits {value:#x} are set")]
     Reserved {
@@ -92,7 +102,7 @@ pub enum DecodeErrorKind {
         limit: u64,
     },
     /// A section or chunk checksum does not match its bytes.
-    #[error("{what}: crc32 {found:#010x} != {expected:#010x}")]
+    #[error("{what}: checksum mismatch, the data is corrupt (crc32 {found:#010x}, stored {expected:#010x})")]
     ChecksumMismatch {
         /// The section or chunk.
         what: String,

@@ -221,10 +221,6 @@ impl Header {
                 kind: DecodeErrorKind::ChecksumMismatch { what: "header".into(), found, expected: crc },
             });
         }
-        let err = |offset, what, value: u32, max: u32| DecodeError {
-            offset,
-            kind: DecodeErrorKind::OutOfRange { what, value: value as u64, max: max as u64 },
-        };
         let lim = |offset, what, value: u32, limit: u32| {
             if value > limit {
                 Err(DecodeError {
@@ -238,26 +234,50 @@ impl Header {
         lim(28, "quads_full", quads_full, limits.max_quads)?;
         lim(32, "vertices_full", vertices_full, limits.max_vertices)?;
         lim(36, "chunk_count", chunk_count, limits.max_chunks)?;
+        let invalid = |offset, what, value: String, rule: String| {
+            Err(DecodeError { offset, kind: DecodeErrorKind::Invalid { what, value, rule } })
+        };
         if quads_base == 0 || quads_base > quads_full {
-            return Err(err(20, "quads_base", quads_base, quads_full));
+            return invalid(20, "quads_base", quads_base.to_string(), format!("in 1..={quads_full} (quads_full)"));
         }
         if vertices_base < 4 || vertices_base > vertices_full || vertices_base > 4 * quads_base {
-            return Err(err(24, "vertices_base", vertices_base, vertices_full.min(quads_base.saturating_mul(4))));
+            let max = vertices_full.min(quads_base.saturating_mul(4));
+            return invalid(
+                24,
+                "vertices_base",
+                vertices_base.to_string(),
+                format!("in 4..={max} (at most vertices_full and 4 * quads_base)"),
+            );
         }
         // each level adds one quad and one or two vertices
         let steps = quads_full - quads_base;
         let added = vertices_full - vertices_base;
         if added < steps || added as u64 > 2 * steps as u64 {
-            return Err(err(32, "vertices_full", vertices_full, vertices_base.saturating_add(steps.saturating_mul(2))));
+            let (lo, hi) = (vertices_base as u64 + steps as u64, vertices_base as u64 + 2 * steps as u64);
+            return invalid(
+                32,
+                "vertices_full",
+                vertices_full.to_string(),
+                format!("in {lo}..={hi} (one or two vertices per level past the base)"),
+            );
         }
         if chunk_count > steps || (steps > 0 && chunk_count == 0) {
-            return Err(err(36, "chunk_count", chunk_count, steps));
+            let lo = (steps > 0) as u32;
+            return invalid(
+                36,
+                "chunk_count",
+                chunk_count.to_string(),
+                format!("in {lo}..={steps} (at most one chunk per level past the base)"),
+            );
         }
         if step_full == 0 || step_full > 1 << 30 {
-            return Err(err(40, "step_full", step_full, 1 << 30));
+            return invalid(40, "step_full", step_full.to_string(), "in 1..=2^30".into());
         }
-        if cell.is_nan() || cell <= 0.0 || tolerance_rel_mu < 0.0 {
-            return Err(DecodeError { offset: 72, kind: DecodeErrorKind::NotFinite { what: "cell (must be > 0)" } });
+        if tolerance_rel_mu < 0.0 {
+            return invalid(44, "tolerance_rel_mu", tolerance_rel_mu.to_string(), ">= 0".into());
+        }
+        if cell.is_nan() || cell <= 0.0 {
+            return invalid(72, "cell", cell.to_string(), "> 0".into());
         }
         // every grid point must have a finite position in f64 and in f32 (spec §6); the
         // dequantization is monotonic in the grid coordinate, so the two ends suffice

@@ -348,6 +348,7 @@ pub fn bake_observed(
         return Err(BakeError::Input("a coordinate is not finite".into()));
     }
     let quant = Quant::over(m0.positions(), opts.bits_per_axis);
+    check_grid(&quant)?;
     // First pass: the log's true positions at every check. Second pass, over the same log:
     // each move goes where it stays within tolerance for the most checks to come.
     let mut first = writer::Pass::new(m0, quant, opts.tolerance_rel_mu).surveying();
@@ -473,9 +474,25 @@ pub fn bake_to_file(
 pub fn encode_full(m0: &QuadMesh, opts: &BakeOptions) -> Result<Vec<u8>, BakeError> {
     check_options(opts)?;
     let quant = Quant::over(m0.positions(), opts.bits_per_axis);
+    check_grid(&quant)?;
     let mut pass = writer::Pass::new(m0, quant, opts.tolerance_rel_mu);
     pass.finish();
     Ok(encode::encode_pass(&pass, m0, opts)?.bytes)
+}
+
+/// The reader's rule for the grid (spec §6): both ends of every axis finite in `f32`.
+fn check_grid(q: &Quant) -> Result<(), BakeError> {
+    let top = q.max() as f64;
+    for o in q.origin {
+        let hi = o + top * q.cell;
+        if !(hi.is_finite() && (o as f32).is_finite() && (hi as f32).is_finite()) {
+            return Err(BakeError::Input(format!(
+                "coordinates reach {:e}, beyond the format's f32 positions (|x| < 3.4e38)",
+                if (o as f32).is_finite() { hi } else { o }
+            )));
+        }
+    }
+    Ok(())
 }
 
 fn check_options(o: &BakeOptions) -> Result<(), BakeError> {

@@ -180,16 +180,6 @@ pub enum MeshError {
         /// Number of vertices.
         vertex_count: usize,
     },
-    /// A per-vertex scalar value is NaN or infinite.
-    #[error("vertex {vertex} has a non-finite {name:?} value ({value})")]
-    NonFiniteScalar {
-        /// The scalar's name.
-        name: String,
-        /// The vertex.
-        vertex: u32,
-        /// The value.
-        value: f64,
-    },
     /// The mesh is larger than this library supports (u32 indices).
     #[error("mesh too large: {what} count {count} exceeds {max}")]
     TooLarge {

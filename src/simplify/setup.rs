@@ -158,6 +158,23 @@ impl Simplifier {
         if !(opts.feature_radius >= 0.0 && opts.feature_radius.is_finite()) {
             return Err(SimplifyError::BadOption { name: "feature_radius", value: opts.feature_radius, range: ">= 0" });
         }
+        // angles: a NaN or out-of-range angle would silently mean "no corners" or "no creases"
+        let angles = [("corner_angle_deg", Some(opts.corner_angle_deg)), ("crease_angle_deg", opts.crease_angle_deg)];
+        for (name, a) in angles {
+            if let Some(a) = a.filter(|a| !(0.0..=180.0).contains(a)) {
+                return Err(SimplifyError::BadOption { name, value: a, range: "[0, 180]" });
+            }
+        }
+        for (name, x) in [
+            ("global_tolerance_rel_mu", opts.global_tolerance_rel_mu),
+            ("min_crease_length_rel", opts.min_crease_length_rel),
+            ("feature_min_length_rel_mu", opts.feature_min_length_rel_mu),
+            ("corner_cluster_rel_mu", opts.corner_cluster_rel_mu),
+        ] {
+            if !(x >= 0.0 && x.is_finite()) {
+                return Err(SimplifyError::BadOption { name, value: x, range: ">= 0" });
+            }
+        }
         let tri = match reference {
             Some(t) => t.clone(),
             None => centroid_split(m0)?,

@@ -209,6 +209,7 @@ pub(crate) fn drop_duplicates(
             first_of[f1 as usize] = first;
         }
     }
+    keep_pillows(&faces, &mut first_of);
     if first_of.iter().all(|&x| x == u32::MAX) {
         return Ok(faces);
     }
@@ -225,6 +226,57 @@ pub(crate) fn drop_duplicates(
         report.duplicate_faces.add(face);
     }
     Ok(out)
+}
+
+/// A face with the vertices of an earlier one in the reverse cyclic order is no duplicate
+/// when no other face uses any of their edges: the two are a closed pillow (a sphere of two
+/// faces, the coarsest level a quad simplifier can reach) and both stay. Clears their marks
+/// in `first_of`. (Attached to other faces, such a pair is a double-sided face: its edges
+/// have more than two faces, and the second one is dropped.)
+fn keep_pillows(faces: &Faces, first_of: &mut [u32]) {
+    let reversed = |a: &[u32], b: &[u32]| {
+        let n = a.len();
+        n == b.len() && b.iter().position(|&v| v == a[0]).is_some_and(|j| (0..n).all(|k| b[(j + n - k) % n] == a[k]))
+    };
+    let mut group_size = vec![0u32; faces.len()];
+    for &first in first_of.iter().filter(|&&x| x != u32::MAX) {
+        group_size[first as usize] += 1;
+    }
+    // (pairs, not larger groups: a third copy is a duplicate whatever its order)
+    let pairs: Vec<(usize, usize)> = (0..faces.len())
+        .filter_map(|f| {
+            let first = first_of[f];
+            (first != u32::MAX
+                && group_size[first as usize] == 1
+                && reversed(faces.face(first as usize), faces.face(f)))
+            .then_some((first as usize, f))
+        })
+        .collect();
+    if pairs.is_empty() {
+        return;
+    }
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut uses: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+    for &(a, _) in &pairs {
+        let c = faces.face(a);
+        for i in 0..c.len() {
+            uses.insert(key(c[i], c[(i + 1) % c.len()]), 0);
+        }
+    }
+    for f in 0..faces.len() {
+        let c = faces.face(f);
+        for i in 0..c.len() {
+            if let Some(n) = uses.get_mut(&key(c[i], c[(i + 1) % c.len()])) {
+                *n += 1;
+            }
+        }
+    }
+    for (a, b) in pairs {
+        let c = faces.face(a);
+        if (0..c.len()).all(|i| uses[&key(c[i], c[(i + 1) % c.len()])] == 2) {
+            first_of[b] = u32::MAX;
+        }
+    }
 }
 
 #[cfg(test)]

@@ -6,13 +6,16 @@
 //! vertex or edge:
 //!
 //! 1. **Always errors:** no vertices or faces, inconsistent face offsets, an index out of
-//!    range, a NaN/infinite coordinate or vertex scalar, a scalar array of the wrong length,
+//!    range, a NaN/infinite coordinate, a scalar array of the wrong length,
 //!    an explicit edge out of range, a non-orientable component.
 //! 2. **Merge duplicate vertices** (exactly equal positions; the lowest index survives).
 //! 3. **Drop degenerate faces:** fewer than 3 corners, a vertex repeated non-consecutively,
 //!    or zero area ([`ZERO_AREA_REL`]); consecutive repeated corners (zero-length edges) are
 //!    removed and the face kept if it is still a polygon.
-//! 4. **Drop duplicate faces** (same vertex set as an earlier face, whatever the order).
+//! 4. **Drop duplicate faces** (same vertex set as an earlier face, whatever the order),
+//!    except that a pair of faces in reverse order that no other face touches along an edge
+//!    is a closed two-face *pillow*, a valid mesh (the coarsest level of a simplified closed
+//!    quad mesh), and stays.
 //! 5. **Arity:** all quads give a [`QuadMesh`] (unless
 //!    [`RepairOptions::triangulate_quads`]), all triangles a [`TriMesh`]; mixed arities or
 //!    larger polygons are triangulated (quads on a diagonal, polygons by ear clipping) into a
@@ -214,7 +217,8 @@ pub(crate) fn check_offsets(mesh: &PolyMesh) -> Result<(), MeshError> {
 }
 
 /// Checks values that no repair can fix: finite positions, explicit edges in range, vertex
-/// scalars of the right length and finite.
+/// scalars of the right length. Scalars are data and pass as they are, NaN included (a
+/// command that uses one, such as `--sizing`, checks its values).
 pub(crate) fn check_values(mesh: &PolyMesh) -> Result<(), MeshError> {
     let nv = mesh.positions.len();
     for (v, p) in mesh.positions.iter().enumerate() {
@@ -231,9 +235,6 @@ pub(crate) fn check_values(mesh: &PolyMesh) -> Result<(), MeshError> {
         if values.len() != nv {
             return Err(MeshError::ScalarLengthMismatch { name: name.clone(), len: values.len(), vertex_count: nv });
         }
-        if let Some((v, &value)) = values.iter().enumerate().find(|(_, x)| !x.is_finite()) {
-            return Err(MeshError::NonFiniteScalar { name: name.clone(), vertex: v as u32, value });
-        }
     }
     Ok(())
 }
@@ -245,7 +246,7 @@ pub(crate) fn check_values(mesh: &PolyMesh) -> Result<(), MeshError> {
 ///
 /// # Errors
 /// A [`MeshError`] naming the input face, vertex or edge: always for an empty mesh, bad face
-/// offsets, an out-of-range index, a non-finite coordinate or scalar, or a non-orientable
+/// offsets, an out-of-range index, a non-finite coordinate, or a non-orientable
 /// component; and, for each repair switched off, for the problem it would have fixed
 /// (e.g. [`MeshError::NonManifoldEdge`] with `split_non_manifold` off). Also
 /// [`MeshError::Empty`] if repairs leave no face.

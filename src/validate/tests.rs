@@ -162,6 +162,25 @@ fn duplicate_faces_are_dropped_whatever_their_order() {
 }
 
 #[test]
+fn a_closed_two_face_pillow_is_no_duplicate() {
+    // the coarsest level of a simplified closed mesh: two quads on the same four vertices
+    let pos = vec![p(0., 0., 0.), p(1., 0., 0.), p(1., 1., 0.2), p(0., 1., 0.)];
+    let m = PolyMesh::from_faces(pos.clone(), &[vec![0, 1, 2, 3], vec![3, 2, 1, 0]]);
+    for v in [ok(&m), strict(&m).unwrap()] {
+        assert!(v.report.is_empty(), "{}", v.report);
+        assert_eq!(v.mesh.face_count(), 2);
+    }
+    // and the triangle pillow
+    let t = PolyMesh::from_faces(pos[..3].to_vec(), &[vec![0, 1, 2], vec![2, 1, 0]]);
+    assert_eq!(strict(&t).unwrap().mesh.face_count(), 2);
+    // a third copy, or the same order, is a duplicate
+    let three = PolyMesh::from_faces(pos.clone(), &[vec![0, 1, 2, 3], vec![3, 2, 1, 0], vec![1, 0, 3, 2]]);
+    assert!(matches!(strict(&three), Err(MeshError::DuplicateFace { .. })));
+    let same = PolyMesh::from_faces(pos, &[vec![0, 1, 2, 3], vec![2, 3, 0, 1]]);
+    assert!(matches!(strict(&same), Err(MeshError::DuplicateFace { face: 1, first: 0 })));
+}
+
+#[test]
 fn unreferenced_vertices_are_dropped_and_maps_say_so() {
     let mut m = grid(1);
     m.positions.insert(0, p(9., 9., 9.));

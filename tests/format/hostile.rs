@@ -455,6 +455,7 @@ fn every_bit_flip_is_detected() {
                     | K::BadSection { .. }
                     | K::Mismatch { .. }
                     | K::OutOfRange { .. }
+                    | K::Invalid { .. }
                     | K::Truncated { .. }
                     | K::TrailingBytes { .. }
             ),
@@ -547,7 +548,13 @@ fn header_magic_versions_flags_and_extensions() {
     let mut m = b.clone();
     m[72..80].copy_from_slice(&0f64.to_le_bytes());
     fix_header_crc(&mut m);
-    assert!(matches!(kind(run(&m, 1)), K::NotFinite { .. }));
+    assert!(matches!(kind(run(&m, 1)), K::Invalid { what: "cell", .. }));
+    // a negative tolerance is blamed on the tolerance (byte 44), not on the cell
+    let mut m = b.clone();
+    put32(&mut m, 44, (-0.5f32).to_bits());
+    fix_header_crc(&mut m);
+    let e = Lod::from_bytes(m).unwrap_err();
+    assert_eq!((e.offset, e.to_string().as_str()), (44, "byte 44: tolerance_rel_mu = -0.5: must be >= 0"));
     // a grid whose far end (origin + (2^bits - 1) * cell) is not finite in f64 or in f32
     // (found by the fuzzer: positions came out infinite)
     for (origin, cell) in [(0.0f64, 1e308f64), (0.0, 1.4e36), (3.403e38, 1.0), (-1e300, 1.0), (-3.5e38, 1.0)] {
@@ -578,13 +585,19 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
             let k = kind(run(&with_header_u32(&b, at, v), 1));
             let limit = matches!(k, K::LimitExceeded { what: w, .. } if w == what);
             // a count within the limit is refused for not matching the others
-            assert!(limit || matches!(k, K::OutOfRange { .. } | K::Mismatch { .. }), "{what} = {v}: {k:?}");
+            assert!(
+                limit || matches!(k, K::Invalid { .. } | K::OutOfRange { .. } | K::Mismatch { .. }),
+                "{what} = {v}: {k:?}"
+            );
         }
     }
     for (at, v) in [(20, 0u32), (20, 17), (24, 3), (24, 13), (24, 26), (32, 24), (32, 52), (36, 0), (36, 14), (40, 0)] {
         let k = kind(run(&with_header_u32(&b, at, v), 1));
-        assert!(matches!(k, K::OutOfRange { .. } | K::Mismatch { .. }), "field {at} = {v}: {k:?}");
+        assert!(matches!(k, K::Invalid { .. } | K::OutOfRange { .. } | K::Mismatch { .. }), "field {at} = {v}: {k:?}");
     }
+    // the message names the field and its allowed range
+    let e = Lod::from_bytes(with_header_u32(&b, 20, 0)).unwrap_err();
+    assert_eq!(e.to_string(), format!("byte 20: quads_base = 0: must be in 1..={} (quads_full)", le32(&b, 28)));
     // a reader's own limits
     let small = DecodeLimits { max_quads: 15, ..DecodeLimits::default() };
     let k = Lod::from_bytes_with_limits(b.clone(), &small).unwrap_err().kind;
@@ -699,6 +712,7 @@ fn chunk_tables_out_of_order_or_past_the_end_are_refused() {
                 k,
                 K::Mismatch { .. }
                     | K::OutOfRange { .. }
+                    | K::Invalid { .. }
                     | K::NotFinite { .. }
                     | K::Truncated { .. }
                     | K::Decompress { .. }

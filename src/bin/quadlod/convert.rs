@@ -31,7 +31,7 @@ pub struct Args {
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     check_output(&args.input, &args.output)?;
     let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
-    let checked = load_mesh(&args.input, &repairs, ctx.quiet)?;
+    let checked = load_mesh(&args.input, &repairs)?;
     let mut mesh: PolyMesh = checked.mesh.to_poly();
     mesh.edges = checked.edges;
     mesh.vertex_scalars = checked.vertex_scalars;

@@ -53,6 +53,9 @@ impl GuideArgs {
     /// # Errors
     /// An unreadable or malformed feature or sizing file, a missing PLY property.
     pub fn resolve(&self, input: &Path, loaded: &LoadedQuads, opts: &mut Options) -> anyhow::Result<Guides> {
+        if !(0.0..=180.0).contains(&self.crease_angle) {
+            bail!("--crease-angle must be in [0, 180] degrees, got {}", self.crease_angle);
+        }
         opts.crease_angle_deg = if self.no_creases { None } else { Some(self.crease_angle) };
         opts.feature_radius = self.feature_radius;
         if !(self.feature_min_length >= 0.0 && self.feature_min_length.is_finite()) {

@@ -6,19 +6,22 @@ use quadlod::{io, validate, RepairOptions, Validated};
 use std::path::Path;
 
 /// Reads `path` (format from the extension), validates it with `repairs` and prints one
-/// line per repair to stderr (`"bunny.obj: dropped 1,113 unreferenced vertices (...)"`)
-/// unless `quiet`.
+/// line per repair to stderr (`"bunny.obj: dropped 1,113 unreferenced vertices (...)"`),
+/// even when quiet: a repair changes the data, so it is never silent.
 ///
 /// # Errors
 /// A read error (it names the file and the line or byte offset) or a validation error,
 /// with the file name as context.
-pub fn load_mesh(path: &Path, repairs: &RepairOptions, quiet: bool) -> anyhow::Result<Validated> {
+pub fn load_mesh(path: &Path, repairs: &RepairOptions) -> anyhow::Result<Validated> {
     let poly = io::read_mesh(path)?;
-    let checked = validate(&poly, repairs).with_context(|| format!("{}: invalid mesh", path.display()))?;
-    if !quiet {
-        for line in checked.report.lines() {
-            eprintln!("{}: {line}", path.display());
-        }
+    checked(path, &poly, repairs)
+}
+
+/// Validates `poly` (read from `path`) and reports its repairs (see [`load_mesh`]).
+fn checked(path: &Path, poly: &quadlod::PolyMesh, repairs: &RepairOptions) -> anyhow::Result<Validated> {
+    let checked = validate(poly, repairs).with_context(|| format!("{}: invalid mesh", path.display()))?;
+    for line in checked.report.lines() {
+        eprintln!("{}: {line}", path.display());
     }
     Ok(checked)
 }
@@ -43,12 +46,7 @@ pub struct LoadedQuads {
 /// As [`load_mesh`], or a failed conversion.
 pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::Ctx) -> anyhow::Result<LoadedQuads> {
     let input = io::read_mesh(path)?;
-    let checked = validate(&input, repairs).with_context(|| format!("{}: invalid mesh", path.display()))?;
-    if !ctx.quiet {
-        for line in checked.report.lines() {
-            eprintln!("{}: {line}", path.display());
-        }
-    }
+    let checked = checked(path, &input, repairs)?;
     let vertex_map = checked.vertex_map.clone();
     match checked.mesh {
         quadlod::ValidMesh::Quad(q) => Ok(LoadedQuads { quads: q, reference: None, input, vertex_map }),

@@ -21,13 +21,14 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "quadlod", version, about, long_about = None, propagate_version = true)]
 struct Cli {
-    /// Hide progress bars (they are also hidden when stderr is not a terminal).
+    /// Hide progress bars (they are also hidden when stderr is not a terminal) and the
+    /// summary lines; repairs of the input, warnings and errors are still reported.
     #[arg(short, long, global = true)]
     quiet: bool,
     /// Worker threads for parallel batch work (default: all cores). Results are identical
-    /// for every thread count.
-    #[arg(long, global = true, value_name = "N")]
-    threads: Option<usize>,
+    /// for every thread count. 1 to 256.
+    #[arg(long, global = true, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=256))]
+    threads: Option<u16>,
     #[command(subcommand)]
     command: Option<Command>,
 }
@@ -153,7 +154,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     if let Some(n) = cli.threads {
         // Only fails if a pool already exists, which cannot happen this early.
-        rayon::ThreadPoolBuilder::new().num_threads(n.max(1)).build_global().ok();
+        rayon::ThreadPoolBuilder::new().num_threads(n as usize).build_global().ok();
     }
     let ctx = progress::Ctx { quiet: cli.quiet };
     // `println!` panics when stdout is a closed pipe (`quadlod info F | head`): that panic

@@ -123,7 +123,12 @@ pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
     let bar = ctx.bar(1, "smoothing");
     let mut on_progress = crate::progress::simplify_phases(&bar);
     let r = bake_to_file(&args.output, &loaded.quads, loaded.reference.as_ref(), &opts, Some(&mut on_progress))
-        .with_context(|| format!("{}: cannot bake", args.input.display()))?;
+        .map_err(|e| match e {
+            quadlod::format::BakeError::Io(e) => {
+                anyhow::Error::new(e).context(format!("cannot write {}", args.output.display()))
+            }
+            e => anyhow::Error::new(e).context(format!("{}: cannot bake", args.input.display())),
+        })?;
     bar.finish_and_clear();
     eprintln!(
         "{}: {} -> {} quads, {} bytes ({:.2} bytes/quad) in {:.2} s",
@@ -159,6 +164,9 @@ pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
 /// `quadlod extract`.
 pub fn extract(args: &ExtractArgs) -> anyhow::Result<()> {
     check_output(&args.input, &args.output)?;
+    if let Some(e) = args.error.filter(|e| !(*e >= 0.0 && e.is_finite())) {
+        bail!("--error must be a non-negative number (model units), got {e}");
+    }
     let mut lod = Lod::open(&args.input).with_context(|| format!("{}", args.input.display()))?;
     let n = match (args.quads, args.error) {
         (Some(n), _) => n.clamp(lod.base_quads(), lod.full_quads()),
@@ -336,14 +344,15 @@ pub fn info(args: &InfoArgs) -> anyhow::Result<()> {
             .join(", ")
     );
     if args.check {
+        let name = || format!("{}: check failed", args.input.display());
         let t = Instant::now();
-        lod.set_quad_count(lod.full_quads())?;
+        lod.set_quad_count(lod.full_quads()).with_context(name)?;
         let first = t.elapsed();
         let t = Instant::now();
-        lod.set_quad_count(lod.base_quads())?;
+        lod.set_quad_count(lod.base_quads()).with_context(name)?;
         let down = t.elapsed();
         let t = Instant::now();
-        lod.set_quad_count(lod.full_quads())?;
+        lod.set_quad_count(lod.full_quads()).with_context(name)?;
         let up = t.elapsed();
         println!(
             "  check     first refine (validating) {:.2} ms, coarsen {:.2} ms, refine {:.2} ms ({:.1}M records/s)",

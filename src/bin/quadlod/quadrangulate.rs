@@ -56,7 +56,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     check_output(&args.input, &args.output)?;
     let mut repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
     repairs.triangulate_quads = args.triangulate_quads;
-    let checked = load_mesh(&args.input, &repairs, ctx.quiet)?;
+    let checked = load_mesh(&args.input, &repairs)?;
     let tri = match checked.mesh {
         ValidMesh::Tri(t) => t,
         ValidMesh::Quad(q) => bail!(

@@ -2,7 +2,7 @@
 
 use quadlod::io::read_mesh;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use quadlod::render::{render, render_sheet, RenderOptions, SheetCamera, UpAxis, View};
 use quadlod::PolyMesh;
 use std::path::{Path, PathBuf};
@@ -76,12 +76,22 @@ enum Up {
 
 /// Runs the command.
 pub fn run(args: RenderArgs, quiet: bool) -> Result<()> {
+    if !args.output.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        bail!("cannot write {}: the output of render is a PNG picture (OUT.png)", args.output.display());
+    }
+    for input in &args.meshes {
+        crate::output::check_distinct(input, &args.output)?;
+    }
     let start = Instant::now();
     let meshes: Vec<PolyMesh> = args.meshes.iter().map(|p| Ok(read_mesh(p)?)).collect::<Result<_>>()?;
     let read_s = start.elapsed().as_secs_f64();
     for (path, m) in args.meshes.iter().zip(&meshes) {
-        if m.face_count() == 0 && !quiet {
-            eprintln!("warning: {} has no faces; its picture is empty", path.display());
+        if m.face_count() == 0 {
+            bail!(
+                "{}: no faces to draw ({} vertices; is it a mesh file of its extension's format?)",
+                path.display(),
+                m.positions.len()
+            );
         }
     }
     let opts = RenderOptions {

@@ -29,7 +29,7 @@ pub struct Args {
     #[arg(long, conflicts_with = "coarsest")]
     pub ratio: Option<f64>,
     /// Go as far as any legal collapse remains.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "quads")]
     pub coarsest: bool,
     /// Keep doublets (interior valence-2 vertices) instead of removing them as they appear;
     /// they can be a good configuration at sharp convex tips (paper Fig. 4).
@@ -73,6 +73,9 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         if !(r > 0.0 && r <= 1.0) {
             bail!("--ratio must be in (0, 1], got {r}");
         }
+    }
+    if !(0.0..=180.0).contains(&args.border_corner_angle) {
+        bail!("--border-corner-angle must be in [0, 180] degrees, got {}", args.border_corner_angle);
     }
     let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
     let loaded = load_quads(&args.input, &repairs, ctx)?;

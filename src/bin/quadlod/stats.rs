@@ -26,8 +26,9 @@ pub struct StatsArgs {
     json: bool,
     /// Hausdorff sample budget per set (edges, faces) and direction. Default:
     /// 10 x max(#triangles) clamped to [100000, 2000000], like the evaluator's samplenum;
-    /// every triangle gets at least 10 face samples and every edge at least one.
-    #[arg(long, value_name = "N")]
+    /// every triangle gets at least 10 face samples and every edge at least one. At most
+    /// 100,000,000.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=100_000_000))]
     samples: Option<u64>,
     /// Skip the flipped-face test (one closest-point query per face).
     #[arg(long)]
@@ -92,11 +93,20 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
         None => None,
     };
     let read = t0.elapsed().as_secs_f64();
+    for (path, m) in std::iter::once((&args.mesh, &mesh)).chain(args.reference.iter().zip(&reference)) {
+        if m.face_count() == 0 {
+            anyhow::bail!(
+                "{}: no faces to measure ({} vertices; is it a mesh file of its extension's format?)",
+                path.display(),
+                m.positions.len()
+            );
+        }
+    }
     let t1 = Instant::now();
     let mut stats = metrics::mesh_stats(&mesh).with_context(|| format!("measuring {}", args.mesh.display()))?;
     let metrics_s = t1.elapsed().as_secs_f64();
     let mut reference_s = None;
-    if let Some(r) = &reference {
+    if let (Some(r), Some(r_path)) = (&reference, &args.reference) {
         let t2 = Instant::now();
         let opts = StatsOptions {
             hausdorff: HausdorffOptions { samples: args.samples, ..HausdorffOptions::default() },
@@ -109,7 +119,8 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
             }
             bar.set_position(done);
         };
-        let rc = metrics::compare(&mesh, &stats, r, &opts, Some(&progress)).context("comparing with the reference")?;
+        let rc = metrics::compare(&mesh, &stats, r, &opts, Some(&progress))
+            .with_context(|| format!("comparing with the reference {}", r_path.display()))?;
         bar.finish_and_clear();
         stats.reference_comparison = Some(rc);
         reference_s = Some(t2.elapsed().as_secs_f64());
