@@ -8,7 +8,7 @@ use super::ops::singlet::{check_remove_singlet, remove_singlet};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
 use super::queue::{
-    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, CollapseSlot,
+    diagonal_length, edge_length, edge_rotation_profit, edge_rotation_profits, quantize, vertex_rotation_profit, CollapseElem, CollapseSlot,
     Ids, MaxQueue, MinQueue, RotateElem, RotateSlot, UNQUEUED,
 };
 use super::reference::{Curves, ReferenceSurface};
@@ -481,7 +481,12 @@ impl Simplifier {
         if !self.opts.rotations {
             return;
         }
-        let p = quantize(self.rotate_profit(e));
+        self.push_rotate_with(e, self.rotate_profit(e), force);
+    }
+
+    /// [`Self::push_rotate`] with the profit of `e` already known.
+    fn push_rotate_with(&mut self, e: RotateElem, profit: f64, force: bool) {
+        let p = quantize(profit);
         if p <= 0.0 {
             return;
         }
@@ -554,9 +559,7 @@ impl Simplifier {
                 let c = h.min(t);
                 self.refresh_collapse(CollapseElem::Edge(c), force, epoch);
                 if rotations {
-                    for s in [Spin::Ccw, Spin::Cw] {
-                        self.refresh_rotate(RotateElem::Edge(c, s), force, epoch);
-                    }
+                    self.refresh_rotate_edge(c, force, epoch);
                 }
             } else {
                 self.refresh_collapse(CollapseElem::Edge(h), force, epoch);
@@ -582,12 +585,27 @@ impl Simplifier {
         }
     }
 
+    /// The two rotations of the edge of `h` (both spins) for [`Self::refresh_queues`], each
+    /// once per call, as [`Self::push_rotate`] would queue them one after the other (the
+    /// hexagon is read once for both).
     #[inline]
-    fn refresh_rotate(&mut self, e: RotateElem, force: bool, epoch: u32) {
-        let slot = &mut self.rs[self.ids.rotate(e) as usize];
-        if slot.seen != epoch {
+    fn refresh_rotate_edge(&mut self, h: u32, force: bool, epoch: u32) {
+        let spins = [Spin::Ccw, Spin::Cw];
+        let mut fresh = [false; 2];
+        for (k, s) in spins.into_iter().enumerate() {
+            let slot = &mut self.rs[self.ids.rotate(RotateElem::Edge(h, s)) as usize];
+            fresh[k] = slot.seen != epoch;
             slot.seen = epoch;
-            self.push_rotate(e, force);
+        }
+        if fresh == [false; 2] || !self.opts.rotations {
+            return;
+        }
+        // (what `rotate_profit` gives for each spin)
+        let profits = if self.m.face_alive(face_of(h)) { edge_rotation_profits(&self.m, h) } else { [0.0; 2] };
+        for (k, s) in spins.into_iter().enumerate() {
+            if fresh[k] {
+                self.push_rotate_with(RotateElem::Edge(h, s), profits[k], force);
+            }
         }
     }
 
@@ -925,7 +943,7 @@ impl Simplifier {
             let old = self.m.pos[w as usize];
             let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
             if squeezed
-                || self.m.would_flip(&[w], q, INVALID)
+                || self.m.would_flip_one(w, q)
                 || (self.near_feature[w as usize] && self.m.would_fold(w, q))
             {
                 self.cons[w as usize] = saved;

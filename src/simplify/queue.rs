@@ -326,16 +326,40 @@ pub(crate) fn edge_rotation_profit(m: &WorkMesh, h: u32, spin: Spin) -> f64 {
     let [a, b, c, d, e, f] = hexagon(m, h);
     let p = |x: u32| m.pos[x as usize];
     let len = |x: u32, y: u32| p(x).distance(p(y));
-    // (old edge, new edge), then the two (old diagonal, new diagonal) pairs
-    let (edge, d1, d2) = match spin {
-        Spin::Ccw => ((len(a, b), len(c, e)), (len(b, d), len(e, d)), (len(a, f), len(c, f))),
-        Spin::Cw => ((len(a, b), len(d, f)), (len(a, c), len(f, c)), (len(b, e), len(d, e))),
-    };
-    if edge.1 < edge.0 && d1.1 < d1.0 && d2.1 < d2.0 {
-        (edge.0 - edge.1) + (d1.0 - d1.1 + d2.0 - d2.1) * std::f64::consts::FRAC_1_SQRT_2
-    } else {
-        0.0
+    let old = len(a, b);
+    match spin {
+        Spin::Ccw => rotation_profit(old, len(c, e), || ((len(b, d), len(e, d)), (len(a, f), len(c, f)))),
+        Spin::Cw => rotation_profit(old, len(d, f), || ((len(a, c), len(f, c)), (len(b, e), len(d, e)))),
     }
+}
+
+/// [`edge_rotation_profit`] for both spins, `[Ccw, Cw]`: the hexagon and the old edge are
+/// looked up once.
+pub(crate) fn edge_rotation_profits(m: &WorkMesh, h: u32) -> [f64; 2] {
+    if m.twin(h) == INVALID {
+        return [0.0; 2];
+    }
+    let [a, b, c, d, e, f] = hexagon(m, h);
+    let p = |x: u32| m.pos[x as usize];
+    let len = |x: u32, y: u32| p(x).distance(p(y));
+    let old = len(a, b);
+    [
+        rotation_profit(old, len(c, e), || ((len(b, d), len(e, d)), (len(a, f), len(c, f)))),
+        rotation_profit(old, len(d, f), || ((len(a, c), len(f, c)), (len(b, e), len(d, e)))),
+    ]
+}
+
+/// The profit of an edge rotation from the old and new edge lengths and the two (old
+/// diagonal, new diagonal) pairs, which are only measured if the edge gets shorter.
+#[inline]
+fn rotation_profit(old: f64, new: f64, diagonals: impl FnOnce() -> ((f64, f64), (f64, f64))) -> f64 {
+    if new < old {
+        let (d1, d2) = diagonals();
+        if d1.1 < d1.0 && d2.1 < d2.0 {
+            return (old - new) + (d1.0 - d1.1 + d2.0 - d2.1) * std::f64::consts::FRAC_1_SQRT_2;
+        }
+    }
+    0.0
 }
 
 /// The profit of rotating around `v` (Sec. 3.3): the sum of the lengths of the edges at `v`
