@@ -77,6 +77,9 @@ pub struct Simplifier {
     pub(crate) ref_lambda: Option<Vec<f64>>,
     /// Vertices moved in the current smoothing pass, with their start positions.
     pub(crate) moved_from: Vec<(u32, DVec3)>,
+    /// [`Self::smooth_local`]'s work lists (this pass's vertices and the next pass's), kept
+    /// between calls so that their memory is reused.
+    pub(crate) smooth_bufs: [Vec<u32>; 2],
     /// The working mesh is a renumbered copy of the input (for locality, see
     /// `setup::spatially_ordered`): for each working vertex and face, its id in the input.
     /// Records, [`Self::mesh`] and [`Self::vertex_ids`] speak the input's ids.

@@ -240,6 +240,7 @@ impl Simplifier {
             lam,
             ref_lambda,
             moved_from: Vec::new(),
+            smooth_bufs: Default::default(),
             vorig,
             forig,
             near_feature: vec![false; nv],

@@ -340,15 +340,14 @@ impl Simplifier {
             self.mark_near_feature(v);
         }
         self.stamp = self.stamp.wrapping_add(1);
-        let mut active: Vec<u32> = Vec::with_capacity(seeds.len() * 2);
+        let [mut active, mut next] = std::mem::take(&mut self.smooth_bufs);
+        active.clear();
         for &v in seeds {
             if self.m.vertex_alive(v) && self.sched[v as usize] != self.stamp {
                 self.sched[v as usize] = self.stamp;
                 active.push(v);
             }
         }
-        let mut next = Vec::new();
-        let mut nb = Vec::new();
         for _ in 0..self.opts.local_iterations {
             if active.is_empty() {
                 break;
@@ -360,22 +359,28 @@ impl Simplifier {
                 let moved = self.smooth_vertex(v);
                 self.report.smoothing_updates += 1;
                 if moved > thr {
-                    if self.sched[v as usize] != self.stamp {
-                        self.sched[v as usize] = self.stamp;
-                        next.push(v);
-                    }
-                    nb.clear();
-                    self.m.neighbors_into(v, &mut nb);
-                    for &u in &nb {
-                        if self.sched[u as usize] != self.stamp {
-                            self.sched[u as usize] = self.stamp;
+                    // `v`, then its edge neighbours in the order of `WorkMesh::neighbors_into`
+                    let (m, sched, stamp) = (&self.m, &mut self.sched, self.stamp);
+                    let mut schedule = |u: u32| {
+                        if sched[u as usize] != stamp {
+                            sched[u as usize] = stamp;
                             next.push(u);
                         }
+                    };
+                    schedule(v);
+                    let mut last = INVALID;
+                    for h in m.outgoing(v) {
+                        schedule(m.dest(h));
+                        last = h;
+                    }
+                    if m.is_border_vertex(v) && last != INVALID {
+                        schedule(m.origin(prev(last)));
                     }
                 }
             }
             std::mem::swap(&mut active, &mut next);
         }
+        self.smooth_bufs = [active, next];
         self.flush_moves(sink);
     }
 
@@ -390,7 +395,9 @@ impl Simplifier {
     /// Ends a smoothing pass: one move record per vertex that moved, and marks them dirty.
     pub(crate) fn flush_moves(&mut self, sink: &mut dyn OpSink) {
         self.move_epoch = self.move_epoch.wrapping_add(1);
-        for (v, from) in std::mem::take(&mut self.moved_from) {
+        // (taken and put back, so that its memory serves the next pass)
+        let mut moved = std::mem::take(&mut self.moved_from);
+        for &(v, from) in &moved {
             let to = self.m.pos[v as usize];
             if to != from && self.m.vertex_alive(v) {
                 sink.record(&Record::Move(Move { vertex: v, from, to }));
@@ -398,6 +405,8 @@ impl Simplifier {
                 self.mark_moved(v, from.distance(to));
             }
         }
+        moved.clear();
+        self.moved_from = moved;
     }
 
     /// Global smoothing (steps 1 and 3): passes over all live vertices in id order until the
