@@ -62,7 +62,11 @@ impl Constraint {
 fn spring(from: DVec3, to: DVec3, rest: f64, near: &mut f64) -> DVec3 {
     let d = to - from;
     let l = d.length();
-    *near = near.min(l);
+    // (`near.min(l)` without its NaN handling: `near` is never NaN, and a NaN `l` leaves it
+    // as `min` would)
+    if l < *near {
+        *near = l;
+    }
     if l > 0.0 {
         d * ((l - rest) / l)
     } else {
@@ -82,6 +86,14 @@ fn flip_safe_sq(x: DVec3, a: DVec3, b: DVec3, c: DVec3) -> f64 {
         0.25 * (b - x).cross(d).length_squared() / dd
     } else {
         0.0
+    }
+}
+
+/// `*safe = safe.min(s)` for a `safe` that is never NaN (a NaN `s` leaves it, as `min` does).
+#[inline]
+fn lower(safe: &mut f64, s: f64) {
+    if s < *safe {
+        *safe = s;
     }
 }
 
@@ -148,7 +160,7 @@ impl Simplifier {
             n += 2;
             // the previous face's last corner is this face's first one
             match prev_ab {
-                Some((a, b)) => safe = f64::min(safe, flip_safe_sq(x, a, b, u)),
+                Some((a, b)) => lower(&mut safe, flip_safe_sq(x, a, b, u)),
                 None => {
                     a0 = u;
                     safe = f64::INFINITY;
@@ -166,12 +178,12 @@ impl Simplifier {
                 let u0 = pos[hv[next(first) as usize] as usize];
                 f += spring(x, p, rest_e, &mut near) * 2.0 + spring(x, u0, rest_e, &mut near);
                 n += 3;
-                safe = f64::min(safe, flip_safe_sq(x, u, w, p));
+                lower(&mut safe, flip_safe_sq(x, u, w, p));
                 closed = true;
                 break;
             }
             if t == first {
-                safe = f64::min(safe, flip_safe_sq(x, u, w, a0));
+                lower(&mut safe, flip_safe_sq(x, u, w, a0));
                 closed = true;
                 break;
             }
