@@ -8,8 +8,8 @@ use super::ops::singlet::{check_remove_singlet, remove_singlet};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
 use super::queue::{
-    diagonal_length, edge_length, edge_rotation_profit, edge_rotation_profits, quantize, vertex_rotation_profit, CollapseElem, CollapseSlot,
-    Ids, MaxQueue, MinQueue, RotateElem, RotateSlot, UNQUEUED,
+    diagonal_length, edge_length, edge_rotation_profit, edge_rotation_profits, quantize, vertex_rotation_profit,
+    CollapseElem, CollapseSlot, Ids, MaxQueue, MinQueue, RotateElem, RotateSlot, UNQUEUED,
 };
 use super::reference::{Curves, ReferenceSurface};
 use super::smooth::Constraint;
@@ -411,11 +411,21 @@ impl Simplifier {
         self.fan_buf = fan;
     }
 
+    #[inline]
     fn collapse_key(&self, e: CollapseElem) -> Option<f64> {
+        // `len / lambda_mid(a, b)`; without a density map `lambda_mid` is 1, and dividing by 1
+        // is exact, so the division is skipped
+        let per_lambda = |len: f64, a: u32, b: u32| {
+            if self.ref_lambda.is_none() {
+                len
+            } else {
+                len / self.lambda_mid(a, b)
+            }
+        };
         match e {
             CollapseElem::Diagonal(f, k) => self.m.face_alive(f).then(|| {
                 let q = self.m.quad(f);
-                diagonal_length(&self.m, f, k) / self.lambda_mid(q[k as usize], q[k as usize + 2])
+                per_lambda(diagonal_length(&self.m, f, k), q[k as usize], q[k as usize + 2])
             }),
             CollapseElem::Edge(h) => {
                 if !self.m.face_alive(face_of(h)) {
@@ -426,7 +436,8 @@ impl Simplifier {
                     let (a, b) = (self.m.origin(h), self.m.dest(h));
                     Some(self.border_reach(a).min(self.border_reach(b)))
                 } else {
-                    Some(edge_length(&self.m, h) / self.lambda_mid(self.m.origin(h), self.m.dest(h)))
+                    let (a, b) = (self.m.origin(h), self.m.dest(h));
+                    Some(per_lambda(edge_length(&self.m, h), a, b))
                 }
             }
         }
@@ -945,10 +956,7 @@ impl Simplifier {
             let q = self.constrain(w, p);
             let old = self.m.pos[w as usize];
             let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
-            if squeezed
-                || self.m.would_flip_one(w, q)
-                || (self.near_feature[w as usize] && self.m.would_fold(w, q))
-            {
+            if squeezed || self.m.would_flip_one(w, q) || (self.near_feature[w as usize] && self.m.would_fold(w, q)) {
                 self.cons[w as usize] = saved;
                 break;
             }
