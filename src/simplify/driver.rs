@@ -8,8 +8,8 @@ use super::ops::singlet::{check_remove_singlet, remove_singlet};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
 use super::queue::{
-    diagonal_length, edge_length, edge_rotation_profit, quantize, vertex_rotation_profit, CollapseElem, CollapseSlot,
-    Ids, MaxQueue, MinQueue, RotateElem, RotateSlot, UNQUEUED,
+    diagonal_length, edge_length, edge_rotation_profit, edge_rotation_profits, quantize, vertex_rotation_profit,
+    CollapseElem, CollapseSlot, Ids, MaxQueue, MinQueue, RotateElem, RotateSlot, UNQUEUED,
 };
 use super::reference::{Curves, ReferenceSurface};
 use super::smooth::Constraint;
@@ -77,6 +77,9 @@ pub struct Simplifier {
     pub(crate) ref_lambda: Option<Vec<f64>>,
     /// Vertices moved in the current smoothing pass, with their start positions.
     pub(crate) moved_from: Vec<(u32, DVec3)>,
+    /// [`Self::smooth_local`]'s work lists (this pass's vertices and the next pass's), kept
+    /// between calls so that their memory is reused.
+    pub(crate) smooth_bufs: [Vec<u32>; 2],
     /// The working mesh is a renumbered copy of the input (for locality, see
     /// `setup::spatially_ordered`): for each working vertex and face, its id in the input.
     /// Records, [`Self::mesh`] and [`Self::vertex_ids`] speak the input's ids.
@@ -408,11 +411,21 @@ impl Simplifier {
         self.fan_buf = fan;
     }
 
+    #[inline]
     fn collapse_key(&self, e: CollapseElem) -> Option<f64> {
+        // `len / lambda_mid(a, b)`; without a density map `lambda_mid` is 1, and dividing by 1
+        // is exact, so the division is skipped
+        let per_lambda = |len: f64, a: u32, b: u32| {
+            if self.ref_lambda.is_none() {
+                len
+            } else {
+                len / self.lambda_mid(a, b)
+            }
+        };
         match e {
             CollapseElem::Diagonal(f, k) => self.m.face_alive(f).then(|| {
                 let q = self.m.quad(f);
-                diagonal_length(&self.m, f, k) / self.lambda_mid(q[k as usize], q[k as usize + 2])
+                per_lambda(diagonal_length(&self.m, f, k), q[k as usize], q[k as usize + 2])
             }),
             CollapseElem::Edge(h) => {
                 if !self.m.face_alive(face_of(h)) {
@@ -423,7 +436,8 @@ impl Simplifier {
                     let (a, b) = (self.m.origin(h), self.m.dest(h));
                     Some(self.border_reach(a).min(self.border_reach(b)))
                 } else {
-                    Some(edge_length(&self.m, h) / self.lambda_mid(self.m.origin(h), self.m.dest(h)))
+                    let (a, b) = (self.m.origin(h), self.m.dest(h));
+                    Some(per_lambda(edge_length(&self.m, h), a, b))
                 }
             }
         }
@@ -481,7 +495,12 @@ impl Simplifier {
         if !self.opts.rotations {
             return;
         }
-        let p = quantize(self.rotate_profit(e));
+        self.push_rotate_with(e, self.rotate_profit(e), force);
+    }
+
+    /// [`Self::push_rotate`] with the profit of `e` already known.
+    fn push_rotate_with(&mut self, e: RotateElem, profit: f64, force: bool) {
+        let p = quantize(profit);
         if p <= 0.0 {
             return;
         }
@@ -554,9 +573,7 @@ impl Simplifier {
                 let c = h.min(t);
                 self.refresh_collapse(CollapseElem::Edge(c), force, epoch);
                 if rotations {
-                    for s in [Spin::Ccw, Spin::Cw] {
-                        self.refresh_rotate(RotateElem::Edge(c, s), force, epoch);
-                    }
+                    self.refresh_rotate_edge(c, force, epoch);
                 }
             } else {
                 self.refresh_collapse(CollapseElem::Edge(h), force, epoch);
@@ -582,12 +599,27 @@ impl Simplifier {
         }
     }
 
+    /// The two rotations of the edge of `h` (both spins) for [`Self::refresh_queues`], each
+    /// once per call, as [`Self::push_rotate`] would queue them one after the other (the
+    /// hexagon is read once for both).
     #[inline]
-    fn refresh_rotate(&mut self, e: RotateElem, force: bool, epoch: u32) {
-        let slot = &mut self.rs[self.ids.rotate(e) as usize];
-        if slot.seen != epoch {
+    fn refresh_rotate_edge(&mut self, h: u32, force: bool, epoch: u32) {
+        let spins = [Spin::Ccw, Spin::Cw];
+        let mut fresh = [false; 2];
+        for (k, s) in spins.into_iter().enumerate() {
+            let slot = &mut self.rs[self.ids.rotate(RotateElem::Edge(h, s)) as usize];
+            fresh[k] = slot.seen != epoch;
             slot.seen = epoch;
-            self.push_rotate(e, force);
+        }
+        if fresh == [false; 2] || !self.opts.rotations {
+            return;
+        }
+        // (what `rotate_profit` gives for each spin)
+        let profits = if self.m.face_alive(face_of(h)) { edge_rotation_profits(&self.m, h) } else { [0.0; 2] };
+        for (k, s) in spins.into_iter().enumerate() {
+            if fresh[k] {
+                self.push_rotate_with(RotateElem::Edge(h, s), profits[k], force);
+            }
         }
     }
 
@@ -924,10 +956,7 @@ impl Simplifier {
             let q = self.constrain(w, p);
             let old = self.m.pos[w as usize];
             let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
-            if squeezed
-                || self.m.would_flip(&[w], q, INVALID)
-                || (self.near_feature[w as usize] && self.m.would_fold(w, q))
-            {
+            if squeezed || self.m.would_flip_one(w, q) || (self.near_feature[w as usize] && self.m.would_fold(w, q)) {
                 self.cons[w as usize] = saved;
                 break;
             }
