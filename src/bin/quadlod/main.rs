@@ -36,6 +36,7 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Draw meshes to a PNG picture (several meshes: a labelled sheet, by default with one shared camera).
+    #[command(allow_negative_numbers = true)]
     Render(render::RenderArgs),
     /// Table 1 metrics of a mesh, its distance to a reference, feature and density fidelity.
     ///
@@ -64,7 +65,7 @@ enum Command {
     ///   quadlod stats out.obj
     ///   quadlod stats out.obj --reference bunny.obj
     ///   quadlod stats out.obj -r bunny.obj --json > stats.json
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, allow_negative_numbers = true)]
     Stats(stats::StatsArgs),
     /// Convert a mesh to OBJ, PLY, OFF or GLB, validating and repairing it on the way.
     ///
@@ -72,6 +73,7 @@ enum Command {
     /// duplicate and unused elements, fixes orientation and splits non-manifold elements
     /// (each repair is reported on stderr), and writes the result atomically. Pure quad
     /// meshes stay quads; mixed polygons are triangulated.
+    #[command(allow_negative_numbers = true)]
     Convert(convert::Args),
     /// Simplify a quad mesh (or a triangle mesh, converted to quads first) to a quad count.
     ///
@@ -83,7 +85,7 @@ enum Command {
     /// Examples:
     ///   quadlod simplify bunny.obj --quads 5000 -o bunny5k.obj
     ///   quadlod simplify spot_quad.obj --ratio 0.1 -o spot.ply
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, allow_negative_numbers = true)]
     Simplify(simplify::Args),
     /// The main job on the embedded default mesh (Keenan Crane's Spot, public domain).
     ///
@@ -112,7 +114,7 @@ enum Command {
     ///   quadlod quadrangulate bunny.obj bunny_quads.obj
     ///   quadlod quadrangulate scan.ply quads.ply --json
     ///   quadlod quadrangulate bunny.obj paper.obj --augment-budget 0
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, allow_negative_numbers = true)]
     Quadrangulate(quadrangulate::Args),
     /// Bake a mesh into a progressive .qlod file holding every level of detail.
     ///
@@ -124,14 +126,14 @@ enum Command {
     /// Examples:
     ///   quadlod bake bunny.obj -o bunny.qlod
     ///   quadlod bake spot_quad.obj -o spot.qlod --base-quads 100 --tolerance 0.1
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, allow_negative_numbers = true)]
     Bake(qlod::BakeArgs),
     /// Write one level of a .qlod file as a mesh.
     ///
     /// Examples:
     ///   quadlod extract bunny.qlod --quads 5000 -o bunny5k.obj
     ///   quadlod extract bunny.qlod --error 0.001 -o bunny.ply
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, allow_negative_numbers = true)]
     Extract(qlod::ExtractArgs),
     /// Write a chain of levels of a .qlod file as one GLB (glTF 2.0), linked by the MSFT_lod
     /// extension with screen coverages from the levels' error estimates.
@@ -144,7 +146,7 @@ enum Command {
     ///   quadlod export bunny.qlod -o bunny.glb --quads 20000,5000,1000,250
     ///   quadlod export bunny.qlod -o bunny3k.glb --quads 3000
     ///   quadlod export bunny.obj -o bunny.glb      # bakes first (in memory)
-    #[command(verbatim_doc_comment)]
+    #[command(verbatim_doc_comment, allow_negative_numbers = true)]
     Export(qlod::ExportArgs),
     /// Print a .qlod file's header, counts, chunk table and size breakdown.
     Info(qlod::InfoArgs),
