@@ -33,6 +33,12 @@ fn read_kind(e: &ReadErrorKind) -> &'static str {
         ReadErrorKind::TrailingData { .. } => "TrailingData",
         ReadErrorKind::Gltf { .. } => "Gltf",
         ReadErrorKind::GltfData { .. } => "GltfData",
+        ReadErrorKind::CountsTooLarge { .. } => "CountsTooLarge",
+        ReadErrorKind::NotText { .. } => "NotText",
+        ReadErrorKind::NotGlb { .. } => "NotGlb",
+        ReadErrorKind::GlbLength { .. } => "GlbLength",
+        ReadErrorKind::GltfPrimitive { .. } => "GltfPrimitive",
+        ReadErrorKind::NoTrianglePrimitives { .. } => "NoTrianglePrimitives",
         _ => "other",
     }
 }
@@ -130,7 +136,7 @@ const CORPUS: &[(&str, Expect)] = &[
     ("bad_number.obj", Expect::Read("BadNumber")),
     ("empty.obj", Expect::Default("Empty")),
     ("only_comments.obj", Expect::Default("Empty")),
-    ("binary_garbage.obj", Expect::Default("Empty")),
+    ("binary_garbage.obj", Expect::Read("NotText")),
     ("moebius.obj", Expect::Default("NonOrientable")),
     ("nonmanifold.obj", Expect::Strict("NonManifoldEdge")),
     ("degenerate.obj", Expect::Strict("ZeroAreaFace")),
@@ -152,8 +158,8 @@ const CORPUS: &[(&str, Expect)] = &[
     ("off_binary.off", Expect::Read("Unsupported")),
     ("bad_magic.off", Expect::Read("BadMagic")),
     ("truncated.off", Expect::Read("UnexpectedEof")),
-    ("counts_past_end.off", Expect::Read("TooLarge")),
-    ("huge_count.off", Expect::Read("TooLarge")),
+    ("counts_past_end.off", Expect::Read("CountsTooLarge")),
+    ("huge_count.off", Expect::Read("CountsTooLarge")),
     ("index_out_of_range.off", Expect::Read("IndexOutOfRange")),
     ("nan.off", Expect::Read("NonFiniteCoordinate")),
     ("trailing.off", Expect::Read("TrailingData")),
@@ -166,7 +172,7 @@ const CORPUS: &[(&str, Expect)] = &[
     ("bad_uri.gltf", Expect::Read("GltfData")),
     ("draco_required.gltf", Expect::Read("Unsupported")),
     ("not_json.gltf", Expect::Read("Gltf")),
-    ("truncated.glb", Expect::Read("UnexpectedEof")),
+    ("truncated.glb", Expect::Read("GlbLength")),
     ("bad_version.glb", Expect::Read("Unsupported")),
     ("short_length.glb", Expect::Read("BadHeader")),
     ("bad_index.glb", Expect::Read("GltfData")),
@@ -584,4 +590,286 @@ fn glb_output_is_the_mesh_triangulated() {
     assert!(e.to_string().contains("bad.glb"), "{e}");
     assert!(!out.exists());
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Standard base64 with padding (for data URIs in test documents).
+fn base64(bytes: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::new();
+    for c in bytes.chunks(3) {
+        let n =
+            (u32::from(c[0]) << 16) | (u32::from(*c.get(1).unwrap_or(&0)) << 8) | u32::from(*c.get(2).unwrap_or(&0));
+        for k in 0..4 {
+            out.push(if k <= c.len() { A[(n >> (18 - 6 * k) & 63) as usize] as char } else { '=' });
+        }
+    }
+    out
+}
+
+/// A glTF document with one mesh of one primitive of `mode`: `positions` as FLOAT VEC3
+/// and, if given, `indices` as UNSIGNED_SHORT, both in buffer 0 (embedded as a data URI),
+/// and the buffer's bytes.
+fn gltf_doc(positions: &[[f32; 3]], indices: Option<&[u16]>, mode: u32) -> (serde_json::Value, Vec<u8>) {
+    let mut buf: Vec<u8> = positions.iter().flatten().flat_map(|c| c.to_le_bytes()).collect();
+    let pos_len = buf.len();
+    let mut accessors = vec![serde_json::json!({
+        "bufferView": 0, "componentType": 5126, "count": positions.len(), "type": "VEC3",
+        "min": [-1e9, -1e9, -1e9], "max": [1e9, 1e9, 1e9],
+    })];
+    let mut views = vec![serde_json::json!({"buffer": 0, "byteOffset": 0, "byteLength": pos_len})];
+    let mut prim = serde_json::json!({"attributes": {"POSITION": 0}, "mode": mode});
+    if let Some(ix) = indices {
+        buf.extend(ix.iter().flat_map(|i| i.to_le_bytes()));
+        views.push(serde_json::json!({"buffer": 0, "byteOffset": pos_len, "byteLength": 2 * ix.len()}));
+        accessors
+            .push(serde_json::json!({"bufferView": 1, "componentType": 5123, "count": ix.len(), "type": "SCALAR"}));
+        prim["indices"] = serde_json::json!(1);
+    }
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "buffers": [{"byteLength": buf.len(), "uri": format!("data:application/octet-stream;base64,{}", base64(&buf))}],
+        "bufferViews": views,
+        "accessors": accessors,
+        "meshes": [{"primitives": [prim]}],
+        "nodes": [{"mesh": 0}],
+        "scenes": [{"nodes": [0]}],
+        "scene": 0,
+    });
+    (doc, buf)
+}
+
+const SQUARE: [[f32; 3]; 4] = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]];
+
+fn read_gltf(doc: &serde_json::Value) -> Result<PolyMesh, io::ReadError> {
+    io::read_mesh_bytes(doc.to_string().as_bytes(), Format::Gltf, "t.gltf")
+}
+
+/// Runs `f` on another thread and waits at most `secs` for it: a reader that blocks (a
+/// FIFO) or never ends (`/dev/zero`) fails the test instead of hanging it.
+fn within<T: Send + 'static>(secs: u64, f: impl FnOnce() -> T + Send + 'static) -> T {
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || tx.send(f()).ok());
+    rx.recv_timeout(std::time::Duration::from_secs(secs)).expect("the reader did not return in time")
+}
+
+#[test]
+fn gltf_external_buffers_are_regular_files_read_up_to_byte_length() {
+    let dir = crate::common::TempDir::new("gltf-ext");
+    std::fs::create_dir_all(dir.path("sub")).unwrap();
+    let (mut doc, buf) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3]), 4);
+    let want = read_gltf(&doc).unwrap();
+    // the file has more bytes than byteLength: only byteLength are read
+    let mut long = buf.clone();
+    long.extend_from_slice(&[0xAB; 4096]);
+    std::fs::write(dir.path("long.bin"), &long).unwrap();
+    std::fs::write(dir.path("short.bin"), &buf[..buf.len() - 1]).unwrap();
+    let write = |name: &str, uri: &str, doc: &mut serde_json::Value| {
+        doc["buffers"][0]["uri"] = serde_json::json!(uri);
+        let path = dir.path(name);
+        std::fs::write(&path, doc.to_string()).unwrap();
+        path
+    };
+    // relative to the document's directory, wherever the process runs
+    let path = write("sub/m.gltf", "../long.bin", &mut doc);
+    assert_eq!(io::read_mesh(&path).unwrap(), want);
+    // bytes past byteLength are not part of the buffer: a view reaching into them is an error
+    let mut past = doc.clone();
+    past["bufferViews"][1]["byteLength"] = serde_json::json!(12 + 64);
+    let path = write("past.gltf", "long.bin", &mut past);
+    let e = io::read_mesh(&path).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::GltfData { what: "bufferView", .. }), "{e}");
+    // a shorter file is an error naming it and byteLength
+    let path = write("short.gltf", "short.bin", &mut doc);
+    let e = io::read_mesh(&path).unwrap_err().to_string();
+    assert!(e.contains("short.bin has 59 bytes, byteLength is 60"), "{e}");
+    // a directory, and a rooted path (not relative to the document)
+    let path = write("dir.gltf", "sub", &mut doc);
+    let e = io::read_mesh(&path).unwrap_err().to_string();
+    assert!(e.contains("expected a regular file") && e.contains("a directory"), "{e}");
+    let path = write("abs.gltf", &dir.path("long.bin").to_string_lossy(), &mut doc);
+    let e = io::read_mesh(&path).unwrap_err().to_string();
+    assert!(e.contains("a relative path"), "{e}");
+    #[cfg(unix)]
+    {
+        // /dev/zero never ends, a FIFO blocks: both are refused before they are opened
+        let up = "../".repeat(dir.0.components().count() + 2);
+        let path = write("zero.gltf", &format!("{up}dev/zero"), &mut doc);
+        let e = within(20, move || io::read_mesh(&path).unwrap_err().to_string());
+        assert!(
+            e.contains("zero.gltf") && e.contains("expected a regular file") && e.contains("character device"),
+            "{e}"
+        );
+        let fifo = dir.path("fifo.bin");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let path = write("fifo.gltf", "fifo.bin", &mut doc);
+            let e = within(20, move || io::read_mesh(&path).unwrap_err().to_string());
+            assert!(e.contains("a FIFO"), "{e}");
+        }
+    }
+}
+
+#[test]
+fn gltf_embedded_buffers_are_cut_to_byte_length() {
+    // a data URI longer than byteLength: the extra bytes are not part of the buffer
+    let (mut doc, buf) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3]), 4);
+    assert!(read_gltf(&doc).is_ok());
+    doc["buffers"][0]["byteLength"] = serde_json::json!(buf.len() - 2);
+    let e = read_gltf(&doc).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::GltfData { what: "bufferView", index: 1, .. }), "{e}");
+    doc["buffers"][0]["byteLength"] = serde_json::json!(buf.len() + 1);
+    let e = read_gltf(&doc).unwrap_err().to_string();
+    assert!(e.contains("the data URI has 60 bytes, byteLength is 61"), "{e}");
+}
+
+#[test]
+fn gltf_primitives_must_make_whole_triangles() {
+    let msg = |doc: &serde_json::Value| read_gltf(doc).unwrap_err().to_string();
+    // TRIANGLES: 7 indices, or 4 vertices without indices
+    let (doc, _) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3, 1]), 4);
+    assert_eq!(msg(&doc), "t.gltf: glTF mesh 0 primitive 0: 7 indices is not a multiple of 3");
+    let (doc, _) = gltf_doc(&SQUARE, None, 4);
+    assert_eq!(msg(&doc), "t.gltf: glTF mesh 0 primitive 0: 4 vertices (no indices) is not a multiple of 3");
+    // strips and fans need 3
+    let (doc, _) = gltf_doc(&SQUARE, Some(&[0, 1]), 5);
+    assert_eq!(
+        msg(&doc),
+        "t.gltf: glTF mesh 0 primitive 0: TRIANGLE_STRIP with 2 indices has no triangle (needs at least 3)"
+    );
+    let (doc, _) = gltf_doc(&SQUARE, Some(&[0, 1]), 6);
+    assert!(msg(&doc).contains("TRIANGLE_FAN with 2 indices"), "{}", msg(&doc));
+    let (doc, _) = gltf_doc(&SQUARE, None, 5);
+    assert_eq!(read_gltf(&doc).unwrap().face_count(), 2);
+    // nothing but points and lines is an error, not an empty mesh
+    let (doc, _) = gltf_doc(&SQUARE, None, 1);
+    assert_eq!(msg(&doc), "t.gltf: no triangle primitives (mode LINES is not supported)");
+    let (mut doc, _) = gltf_doc(&SQUARE, None, 0);
+    let lines = serde_json::json!({"attributes": {"POSITION": 0}, "mode": 3});
+    doc["meshes"][0]["primitives"].as_array_mut().unwrap().push(lines);
+    assert_eq!(msg(&doc), "t.gltf: no triangle primitives (modes POINTS, LINE_STRIP are not supported)");
+    // a GLB with a bad index count, as the CLI sees it
+    let dir = crate::common::TempDir::new("gltf-prim");
+    let (doc, buf) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3, 1]), 4);
+    let path = dir.path("bad.glb");
+    std::fs::write(&path, glb(&doc, &buf)).unwrap();
+    let (code, err) =
+        quadlod(&["convert".as_ref(), "--no-repair".as_ref(), path.as_os_str(), dir.path("o.obj").as_os_str()]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("bad.glb: glTF mesh 0 primitive 0: 7 indices is not a multiple of 3"), "{err}");
+}
+
+#[test]
+fn gltf_positions_are_float_vec3_unless_quantized() {
+    let (mut doc, _) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3]), 4);
+    // the same 48 bytes as 16 UNSIGNED_BYTE VEC3 (and a byte left over)
+    doc["accessors"][0]["componentType"] = serde_json::json!(5121);
+    doc["accessors"][0]["count"] = serde_json::json!(4);
+    let e = read_gltf(&doc).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::GltfPrimitive { mesh: 0, primitive: 0, .. }), "{e}");
+    assert!(e.to_string().contains("POSITION accessor 0 is VEC3 UNSIGNED_BYTE, expected FLOAT VEC3"), "{e}");
+    doc["extensionsUsed"] = serde_json::json!(["KHR_mesh_quantization"]);
+    assert_eq!(read_gltf(&doc).unwrap().vertex_count(), 4);
+    let (mut doc, _) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3]), 4);
+    doc["accessors"][0]["type"] = serde_json::json!("VEC2");
+    let e = read_gltf(&doc).unwrap_err().to_string();
+    assert!(e.contains("POSITION accessor 0 is VEC2 FLOAT"), "{e}");
+}
+
+/// A GLB file of a JSON document and a BIN chunk.
+fn glb(doc: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+    let mut doc = doc.clone();
+    doc["buffers"][0].as_object_mut().unwrap().remove("uri");
+    let mut json = doc.to_string().into_bytes();
+    while !json.len().is_multiple_of(4) {
+        json.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while !bin.len().is_multiple_of(4) {
+        bin.push(0);
+    }
+    let total = 12 + 8 + json.len() + 8 + bin.len();
+    let mut out = b"glTF".to_vec();
+    for x in [2, total, json.len(), 0x4E4F_534A] {
+        out.extend_from_slice(&(x as u32).to_le_bytes());
+    }
+    out.extend_from_slice(&json);
+    for x in [bin.len(), 0x004E_4942] {
+        out.extend_from_slice(&(x as u32).to_le_bytes());
+    }
+    out.extend_from_slice(&bin);
+    out
+}
+
+#[test]
+fn glb_container_errors_say_what_is_wrong() {
+    let (doc, buf) = gltf_doc(&SQUARE, Some(&[0, 1, 2, 0, 2, 3]), 4);
+    let bytes = glb(&doc, &buf);
+    let read = |b: &[u8]| io::read_mesh_bytes(b, Format::Glb, "m.glb");
+    assert_eq!(read(&bytes).unwrap(), read_gltf(&doc).unwrap());
+    let e = read(&bytes[..bytes.len() - 10]).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        format!("m.glb: file is {} bytes but its GLB header declares {} (truncated?)", bytes.len() - 10, bytes.len())
+    );
+    let mut bad = bytes.clone();
+    bad[1] = b'L';
+    let e = read(&bad).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::NotGlb { .. }), "{e}");
+    assert_eq!(e.to_string(), "m.glb: not a GLB file (magic \"gLTF\", expected \"glTF\")");
+    // a BIN chunk shorter than byteLength
+    let mut doc2 = doc.clone();
+    doc2["buffers"][0]["byteLength"] = serde_json::json!(buf.len() + 8);
+    let e = read(&glb(&doc2, &buf)).unwrap_err().to_string();
+    assert!(e.contains("the BIN chunk has 60 bytes, byteLength is 68"), "{e}");
+    // a glTF JSON document named .glb is still read (nothing is lost); as .gltf, a broken
+    // document is a JSON error
+    assert!(io::read_mesh_bytes(doc.to_string().as_bytes(), Format::Glb, "m.glb").is_ok());
+    let e = io::read_mesh_bytes(&bad, Format::Gltf, "m.gltf").unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::Gltf { .. }), "{e}");
+}
+
+/// PLY vertex scalars other than x/y/z are data: NaN and infinities are read, kept and
+/// written back by every PLY writer.
+#[test]
+fn ply_keeps_non_finite_scalars() {
+    let src = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\nproperty float z\n\
+               property float quality\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\
+               0 0 0 0.5\n1 0 0 nan\n1 1 0 inf\n0 1 0 -inf\n4 0 1 2 3\n";
+    let m = io::read_mesh_bytes(src.as_bytes(), Format::Ply, "q.ply").unwrap_or_else(|e| panic!("{e}"));
+    let q = &m.vertex_scalars["quality"];
+    assert!(q[0] == 0.5 && q[1].is_nan() && q[2] == f64::INFINITY && q[3] == f64::NEG_INFINITY, "{q:?}");
+    for (format, opts, label) in writers() {
+        let mut out = Vec::new();
+        io::write_mesh_to(&mut out, &m, format, &opts).unwrap_or_else(|e| panic!("{label}: {e}"));
+        let back = io::read_mesh_bytes(&out, format, label).unwrap_or_else(|e| panic!("{label}: {e}"));
+        assert_same_positions(&m, &back, label);
+        if format == Format::Ply {
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&back.vertex_scalars["quality"]), bits(q), "{label}");
+        }
+    }
+    // coordinates stay checked
+    let bad = src.replace("1 0 0 nan", "nan 0 0 1");
+    let e = io::read_mesh_bytes(bad.as_bytes(), Format::Ply, "q.ply").unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::NonFiniteCoordinate { vertex: 1, .. }), "{e}");
+}
+
+#[test]
+fn truncated_and_foreign_files_get_clear_messages() {
+    let msg = |b: &[u8], f: Format, name: &str| io::read_mesh_bytes(b, f, name).unwrap_err().to_string();
+    // a PLY file that ends inside its header
+    assert_eq!(
+        msg(b"ply", Format::Ply, "t.ply"),
+        "t.ply: line 1: unexpected end of file, expected \"end_header\" (the header is truncated)"
+    );
+    let e = msg(b"ply\nformat ascii 1.0\nelement vertex 3\n", Format::Ply, "t.ply");
+    assert!(e.contains("line 4") && e.contains("the header is truncated"), "{e}");
+    // OFF counts that the file cannot hold
+    assert_eq!(
+        msg(b"OFF\n49 3 0\n0 0 0\n1 0 0\n", Format::Off, "t.off"),
+        "t.off: line 3: 49 vertices and 3 faces need at least 300 bytes but only 12 remain (truncated?)"
+    );
+    // binary data read as OBJ
+    let e = msg(b"\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR", Format::Obj, "t.obj");
+    assert_eq!(e, "t.obj: line 3: binary data (byte 0x00) and no vertex or face statements (is this an OBJ file?)");
 }

@@ -23,7 +23,16 @@ fn same(a: &PolyMesh, b: &PolyMesh, format: Format, label: &str) {
         assert_eq!(a.edges, b.edges, "{label}: edges");
     }
     if format == Format::Ply {
-        assert_eq!(a.vertex_scalars, b.vertex_scalars, "{label}: scalars");
+        // Scalars may be NaN (they are data): compare bit patterns, except that ASCII text
+        // keeps a NaN but not its sign or payload.
+        let same_value = |x: f64, y: f64| x.to_bits() == y.to_bits() || x.is_nan() && y.is_nan() && label.contains("ascii");
+        assert!(a.vertex_scalars.keys().eq(b.vertex_scalars.keys()), "{label}: scalar names");
+        for ((name, x), y) in a.vertex_scalars.iter().zip(b.vertex_scalars.values()) {
+            assert_eq!(x.len(), y.len(), "{label}: scalar {name:?} length");
+            for (v, (&p, &q)) in x.iter().zip(y).enumerate() {
+                assert!(same_value(p, q), "{label}: scalar {name:?} of vertex {v}: {p} ({:#x}) became {q} ({:#x})", p.to_bits(), q.to_bits());
+            }
+        }
     }
 }
 

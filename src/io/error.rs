@@ -127,7 +127,9 @@ pub enum ReadErrorKind {
         /// The value.
         value: f64,
     },
-    /// A vertex property other than the position is NaN or infinite.
+    /// A vertex property other than the position is NaN or infinite. No longer produced by
+    /// the readers (such values are data, kept as they are; see
+    /// [`crate::io`]), kept for compatibility.
     #[error("{at}: vertex {vertex} has a non-finite {property:?} value ({value})")]
     NonFiniteProperty {
         /// Where.
@@ -151,7 +153,7 @@ pub enum ReadErrorKind {
     },
     /// A count in the header needs more bytes than the file has left (checked before any
     /// allocation).
-    #[error("{at}: {what} count {count} needs at least {needed} bytes but only {left} remain")]
+    #[error("{at}: {what} count {count} needs at least {needed} bytes but only {left} remain (truncated?)")]
     TooLarge {
         /// Where.
         at: Location,
@@ -163,6 +165,34 @@ pub enum ReadErrorKind {
         needed: u64,
         /// Bytes left in the file.
         left: u64,
+    },
+    /// The vertex and face counts of an OFF header need more bytes than the file has left
+    /// (checked before any allocation).
+    #[error(
+        "{at}: {vertices} vertices and {faces} faces need at least {needed} bytes but only {left} remain (truncated?)"
+    )]
+    CountsTooLarge {
+        /// Where the counts are.
+        at: Location,
+        /// The declared vertex count.
+        vertices: u64,
+        /// The declared face count.
+        faces: u64,
+        /// Minimum bytes the counts need.
+        needed: u64,
+        /// Bytes left in the file.
+        left: u64,
+    },
+    /// A text-format file has none of the format's statements and contains binary data (a
+    /// NUL or another control byte): most likely not a file of this format at all.
+    #[error("{at}: binary data (byte {byte:#04x}) and no vertex or face statements (is this an {format} file?)")]
+    NotText {
+        /// Where the first binary byte is.
+        at: Location,
+        /// The byte.
+        byte: u8,
+        /// The format the file was read as ("OBJ").
+        format: &'static str,
     },
     /// More vertices or face corners than this library indexes (`u32` indices).
     #[error("{at}: {what} count {count} exceeds the limit {max}")]
@@ -192,6 +222,38 @@ pub enum ReadErrorKind {
         /// The `gltf` crate's error.
         #[source]
         source: gltf::Error,
+    },
+    /// A `.glb` file does not start with the GLB magic (and is not a glTF JSON document
+    /// either).
+    #[error("not a GLB file (magic {magic:?}, expected \"glTF\")")]
+    NotGlb {
+        /// The first (at most 4) bytes, lossily decoded.
+        magic: String,
+    },
+    /// The GLB header declares more bytes than the file has.
+    #[error("file is {actual} bytes but its GLB header declares {declared} (truncated?)")]
+    GlbLength {
+        /// The file's size.
+        actual: u64,
+        /// The length in the GLB header.
+        declared: u64,
+    },
+    /// A glTF mesh primitive cannot be read as triangles (index count, POSITION type, ...).
+    #[error("glTF mesh {mesh} primitive {primitive}: {problem}")]
+    GltfPrimitive {
+        /// The mesh's index in the document.
+        mesh: usize,
+        /// The primitive's index in the mesh.
+        primitive: usize,
+        /// What is wrong.
+        problem: String,
+    },
+    /// The glTF scene has mesh primitives, but none of them is a triangle primitive with
+    /// positions (points and lines are not read).
+    #[error("no triangle primitives ({reason})")]
+    NoTrianglePrimitives {
+        /// What was found instead ("mode LINES is not supported", ...).
+        reason: String,
     },
     /// A glTF accessor, buffer view or buffer is unusable.
     #[error("glTF {what} {index}: expected {expected}, found {found}")]

@@ -1,14 +1,21 @@
 //! glTF 2.0 (`.gltf` JSON and `.glb` binary) through the `gltf` crate's document model.
 //!
 //! Read: every triangle primitive (`TRIANGLES`, `TRIANGLE_STRIP`, `TRIANGLE_FAN`; points and
-//! lines are skipped) of every mesh instance in the default scene, or in all scenes if none
-//! is marked default, or of every mesh once, untransformed, if there are no scenes. Node
+//! lines are skipped, but a scene with nothing else is an error) of every mesh instance in
+//! the default scene, or in all scenes if none is marked default, or of every mesh once,
+//! untransformed, if there are no scenes. Node
 //! transforms are applied in `f64`; a transform with negative determinant reverses the
 //! winding, as the glTF specification says, so orientation is kept. Each primitive instance
 //! brings its own vertices: nothing is merged (see [`crate::validate()`] for welding).
 //! Positions may be `FLOAT` or, with `KHR_mesh_quantization`, (normalized) integers.
 //! Instancing is bounded: the corners read may not exceed 64 per byte of buffer data (at
 //! least 2^20), so a small document cannot expand into gigabytes.
+//!
+//! A `TRIANGLES` primitive must have a multiple of 3 indices (or vertices, without indices),
+//! a strip or fan at least 3; positions are `FLOAT` `VEC3` unless `KHR_mesh_quantization`
+//! is used. Buffers are exactly `byteLength` bytes: an external buffer is a file relative
+//! to the document's directory, and must be a regular file (not a device, FIFO or
+//! directory), of which only `byteLength` bytes are read.
 //!
 //! Not supported (errors): sparse accessors and accessors without a buffer view,
 //! required extensions that change geometry storage (Draco, meshopt compression: any
@@ -75,10 +82,7 @@ fn split_glb(data: &[u8]) -> Result<(&[u8], Option<&[u8]>), ReadErrorKind> {
     }
     let length = le_u32(data, 8)? as usize;
     if length > data.len() {
-        return Err(ReadErrorKind::UnexpectedEof {
-            at: Location::Byte(data.len() as u64),
-            expected: "the GLB length in the header",
-        });
+        return Err(ReadErrorKind::GlbLength { actual: data.len() as u64, declared: length as u64 });
     }
     let data = &data[..length];
     let mut at = 12usize;
@@ -162,19 +166,92 @@ fn percent_decode(uri: &str) -> Option<String> {
     String::from_utf8(out).ok()
 }
 
+/// Reads an external buffer: at most `len` bytes of a regular file.
+///
+/// The file is checked to be a regular file before it is opened (a FIFO would block the
+/// open, a device such as `/dev/zero` never ends) and again after; only `len` bytes are
+/// read, so a large file is not read in full.
+fn read_external(i: usize, path: &Path, len: usize) -> Result<Vec<u8>, ReadErrorKind> {
+    use std::io::Read;
+    let shown_path = path.display().to_string();
+    let unreadable = |e: std::io::Error| data_err("buffer", i, "a readable file", format!("{shown_path}: {e}"));
+    let not_regular = |ty: std::fs::FileType| {
+        data_err("buffer", i, "a regular file", format!("{shown_path}, which is {}", file_type_name(ty)))
+    };
+    let meta = std::fs::metadata(path).map_err(unreadable)?;
+    if !meta.is_file() {
+        return Err(not_regular(meta.file_type()));
+    }
+    let file = std::fs::File::open(path).map_err(unreadable)?;
+    let meta = file.metadata().map_err(unreadable)?; // the path may have changed since
+    if !meta.is_file() {
+        return Err(not_regular(meta.file_type()));
+    }
+    let mut data = Vec::with_capacity(len.min(usize::try_from(meta.len()).unwrap_or(usize::MAX)));
+    file.take(len as u64).read_to_end(&mut data).map_err(unreadable)?;
+    if data.len() < len {
+        return Err(data_err(
+            "buffer",
+            i,
+            "at least byteLength bytes",
+            format!("{shown_path} has {} bytes, byteLength is {len}", data.len()),
+        ));
+    }
+    Ok(data)
+}
+
+/// What a non-regular file is, for an error message.
+fn file_type_name(ty: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if ty.is_fifo() {
+            return "a FIFO";
+        }
+        if ty.is_char_device() {
+            return "a character device";
+        }
+        if ty.is_block_device() {
+            return "a block device";
+        }
+        if ty.is_socket() {
+            return "a socket";
+        }
+    }
+    if ty.is_dir() {
+        "a directory"
+    } else {
+        "not a regular file"
+    }
+}
+
+/// Loads every buffer, each exactly `byteLength` bytes: a GLB BIN chunk or data URI may be
+/// longer (padding), an external file is read only that far; anything shorter is an error.
 fn load_buffers(doc: &gltf::Document, bin: Option<&[u8]>, base: Option<&Path>) -> Result<Vec<Vec<u8>>, ReadErrorKind> {
     let mut out = Vec::new();
     for buffer in doc.buffers() {
         let i = buffer.index();
+        let len = buffer.length();
+        let short = |what: &str, have: usize| {
+            data_err("buffer", i, "at least byteLength bytes", format!("{what} has {have} bytes, byteLength is {len}"))
+        };
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => bin.ok_or_else(|| data_err("buffer", i, "a GLB BIN chunk", "none"))?.to_vec(),
+            gltf::buffer::Source::Bin => {
+                let bin = bin.ok_or_else(|| data_err("buffer", i, "a GLB BIN chunk", "none"))?;
+                bin.get(..len).ok_or_else(|| short("the BIN chunk", bin.len()))?.to_vec()
+            }
             gltf::buffer::Source::Uri(uri) => {
                 if let Some(rest) = uri.strip_prefix("data:") {
                     let (_, payload) = rest
                         .split_once(";base64,")
                         .ok_or_else(|| data_err("buffer", i, "a base64 data URI", shown(uri.as_bytes())))?;
-                    base64(payload.as_bytes())
-                        .ok_or_else(|| data_err("buffer", i, "valid base64", "invalid characters"))?
+                    let mut data = base64(payload.as_bytes())
+                        .ok_or_else(|| data_err("buffer", i, "valid base64", "invalid characters"))?;
+                    if data.len() < len {
+                        return Err(short("the data URI", data.len()));
+                    }
+                    data.truncate(len);
+                    data
                 } else if uri.contains(':') {
                     return Err(data_err("buffer", i, "a data URI or a relative path", shown(uri.as_bytes())));
                 } else {
@@ -183,19 +260,14 @@ fn load_buffers(doc: &gltf::Document, bin: Option<&[u8]>, base: Option<&Path>) -
                     })?;
                     let rel = percent_decode(uri)
                         .ok_or_else(|| data_err("buffer", i, "a valid percent-encoded path", shown(uri.as_bytes())))?;
-                    std::fs::read(base.join(rel))
-                        .map_err(|e| data_err("buffer", i, "a readable file", e.to_string()))?
+                    // Relative to the document's directory: a rooted path would replace it.
+                    if Path::new(&rel).has_root() {
+                        return Err(data_err("buffer", i, "a data URI or a relative path", shown(uri.as_bytes())));
+                    }
+                    read_external(i, &base.join(rel), len)?
                 }
             }
         };
-        if data.len() < buffer.length() {
-            return Err(data_err(
-                "buffer",
-                i,
-                "at least byteLength bytes",
-                format!("{} bytes (byteLength {})", data.len(), buffer.length()),
-            ));
-        }
         out.push(data);
     }
     Ok(out)
@@ -347,37 +419,138 @@ fn node_matrix(node: &gltf::Node<'_>) -> DMat4 {
     }
 }
 
-/// Appends one mesh instance, transformed by `m`.
-fn add_mesh(
-    out: &mut PolyMesh,
-    mesh: &gltf::Mesh<'_>,
-    m: DMat4,
-    buffers: &[Vec<u8>],
+/// The glTF name of a primitive mode.
+fn mode_name(mode: Mode) -> &'static str {
+    match mode {
+        Mode::Points => "POINTS",
+        Mode::Lines => "LINES",
+        Mode::LineLoop => "LINE_LOOP",
+        Mode::LineStrip => "LINE_STRIP",
+        Mode::Triangles => "TRIANGLES",
+        Mode::TriangleStrip => "TRIANGLE_STRIP",
+        Mode::TriangleFan => "TRIANGLE_FAN",
+    }
+}
+
+/// The glTF name of a component type.
+fn type_name(ty: DataType) -> &'static str {
+    match ty {
+        DataType::I8 => "BYTE",
+        DataType::U8 => "UNSIGNED_BYTE",
+        DataType::I16 => "SHORT",
+        DataType::U16 => "UNSIGNED_SHORT",
+        DataType::U32 => "UNSIGNED_INT",
+        DataType::F32 => "FLOAT",
+    }
+}
+
+/// The glTF name of an accessor type.
+fn dims_name(dims: Dimensions) -> &'static str {
+    match dims {
+        Dimensions::Scalar => "SCALAR",
+        Dimensions::Vec2 => "VEC2",
+        Dimensions::Vec3 => "VEC3",
+        Dimensions::Vec4 => "VEC4",
+        Dimensions::Mat2 => "MAT2",
+        Dimensions::Mat3 => "MAT3",
+        Dimensions::Mat4 => "MAT4",
+    }
+}
+
+/// The shared state of one document's traversal.
+struct Reading<'b> {
+    buffers: &'b [Vec<u8>],
+    /// The instancing bound on corners.
     max_corners: u64,
-) -> Result<(), ReadErrorKind> {
+    /// `KHR_mesh_quantization` is used: positions may be integers.
+    quantized: bool,
+    /// Triangle primitives with positions read so far.
+    triangle_primitives: usize,
+    /// Modes of the primitives skipped as not triangles, in order of first appearance.
+    skipped_modes: Vec<&'static str>,
+    /// Triangle primitives skipped for lack of a POSITION attribute.
+    without_positions: usize,
+}
+
+impl Reading<'_> {
+    /// The error for a scene that had primitives but no readable triangles, if so.
+    fn nothing_read(&self) -> Option<ReadErrorKind> {
+        if self.triangle_primitives > 0 {
+            return None;
+        }
+        let mut reasons = Vec::new();
+        match self.skipped_modes.as_slice() {
+            [] => {}
+            [one] => reasons.push(format!("mode {one} is not supported")),
+            many => reasons.push(format!("modes {} are not supported", many.join(", "))),
+        }
+        if self.without_positions > 0 {
+            reasons.push(format!("{} without a POSITION attribute", self.without_positions));
+        }
+        (!reasons.is_empty()).then(|| ReadErrorKind::NoTrianglePrimitives { reason: reasons.join("; ") })
+    }
+}
+
+/// Appends one mesh instance, transformed by `m`.
+fn add_mesh(out: &mut PolyMesh, mesh: &gltf::Mesh<'_>, m: DMat4, r: &mut Reading<'_>) -> Result<(), ReadErrorKind> {
     let flip = m.determinant() < 0.0;
     for prim in mesh.primitives() {
         let mode = prim.mode();
+        let prim_err =
+            |problem: String| ReadErrorKind::GltfPrimitive { mesh: mesh.index(), primitive: prim.index(), problem };
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            let name = mode_name(mode);
+            if !r.skipped_modes.contains(&name) {
+                r.skipped_modes.push(name);
+            }
             continue;
         }
-        let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else { continue };
+        let Some(pos_acc) = prim.get(&gltf::Semantic::Positions) else {
+            r.without_positions += 1;
+            continue;
+        };
+        let (dims, ty) = (pos_acc.dimensions(), pos_acc.data_type());
+        if dims != Dimensions::Vec3 || (ty != DataType::F32 && !r.quantized) {
+            let need = if r.quantized { "VEC3" } else { "FLOAT VEC3 (integers need KHR_mesh_quantization)" };
+            return Err(prim_err(format!(
+                "POSITION accessor {} is {} {}, expected {need}",
+                pos_acc.index(),
+                dims_name(dims),
+                type_name(ty)
+            )));
+        }
         // Instancing multiplies stored geometry; bound the product before decoding it.
         let stored = prim.indices().map_or(pos_acc.count(), |a| a.count()) as u64;
         let total = out.corners.len() as u64 + stored;
-        if total > max_corners {
+        if total > r.max_corners {
             return Err(ReadErrorKind::ExceedsLimit {
                 at: Location::File,
                 what: "instanced face corner",
                 count: total,
-                max: max_corners,
+                max: r.max_corners,
             });
         }
-        let local = read_positions(&pos_acc, buffers)?;
-        let indices = match prim.indices() {
-            Some(acc) => read_indices(&acc, buffers, local.len())?,
-            None => (0..local.len() as u32).collect(),
+        let local = read_positions(&pos_acc, r.buffers)?;
+        let (indices, what) = match prim.indices() {
+            Some(acc) => (read_indices(&acc, r.buffers, local.len())?, "indices"),
+            None => ((0..local.len() as u32).collect(), "vertices (no indices)"),
         };
+        // The index (or, without indices, vertex) count must make whole triangles: nothing
+        // is dropped silently.
+        let n = indices.len();
+        match mode {
+            Mode::Triangles if n % 3 != 0 => {
+                return Err(prim_err(format!("{n} {what} is not a multiple of 3")));
+            }
+            Mode::TriangleStrip | Mode::TriangleFan if n < 3 => {
+                return Err(prim_err(format!(
+                    "{} with {n} {what} has no triangle (needs at least 3)",
+                    mode_name(mode)
+                )));
+            }
+            _ => {}
+        }
+        r.triangle_primitives += 1;
         let base = out.positions.len();
         if base + local.len() >= u32::MAX as usize {
             return Err(ReadErrorKind::ExceedsLimit {
@@ -398,7 +571,6 @@ fn add_mesh(
             }
             out.positions.push(q);
         }
-        let n = indices.len();
         let tri_count = match mode {
             Mode::Triangles => n / 3,
             _ => n.saturating_sub(2),
@@ -433,10 +605,23 @@ fn add_mesh(
 }
 
 /// Reads a glTF or GLB file; external buffers are resolved against `base` if given.
-pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErrorKind> {
-    let (json, bin) = if data.starts_with(b"glTF") { split_glb(data)? } else { (data, None) };
+///
+/// The content decides: bytes starting with the GLB magic are read as GLB, others as glTF
+/// JSON. With `glb` (the file is named `.glb`), bytes that are neither give
+/// [`ReadErrorKind::NotGlb`] rather than a JSON syntax error.
+pub(crate) fn read(data: &[u8], base: Option<&Path>, glb: bool) -> Result<PolyMesh, ReadErrorKind> {
+    let is_glb = data.starts_with(b"glTF");
+    let (json, bin) = if is_glb { split_glb(data)? } else { (data, None) };
     let de = |e| ReadErrorKind::Gltf { source: gltf::Error::Deserialize(e) };
-    let mut value: gltf::json::Value = gltf::json::deserialize::from_slice(json).map_err(de)?;
+    let mut value: gltf::json::Value = match gltf::json::deserialize::from_slice(json) {
+        Ok(v) => v,
+        Err(_) if glb && !is_glb => {
+            return Err(ReadErrorKind::NotGlb {
+                magic: String::from_utf8_lossy(&data[..data.len().min(4)]).into_owned(),
+            })
+        }
+        Err(e) => return Err(de(e)),
+    };
     // `scene.nodes` is optional in the specification but required by gltf-json: a scene
     // without nodes is an empty scene.
     if let Some(scenes) = value.get_mut("scenes").and_then(|s| s.as_array_mut()) {
@@ -471,11 +656,20 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
             found: ext.clone(),
         });
     }
+    let quantized = root.extensions_used.iter().chain(&root.extensions_required).any(|e| e == "KHR_mesh_quantization");
     root.extensions_required.clear();
     let doc = gltf::Document::from_json(root).map_err(|source| ReadErrorKind::Gltf { source })?;
     let buffers = load_buffers(&doc, bin, base)?;
     let stored: u64 = buffers.iter().map(|b| b.len() as u64).sum();
     let max_corners = stored.saturating_mul(MAX_INSTANCING).clamp(MIN_CORNER_LIMIT, LIMIT);
+    let mut r = Reading {
+        buffers: &buffers,
+        max_corners,
+        quantized,
+        triangle_primitives: 0,
+        skipped_modes: Vec::new(),
+        without_positions: 0,
+    };
     let mut out = PolyMesh::new();
     let scenes: Vec<gltf::Scene<'_>> = match doc.default_scene() {
         Some(s) => vec![s],
@@ -483,9 +677,9 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
     };
     if scenes.is_empty() {
         for mesh in doc.meshes() {
-            add_mesh(&mut out, &mesh, DMat4::IDENTITY, &buffers, max_corners)?;
+            add_mesh(&mut out, &mesh, DMat4::IDENTITY, &mut r)?;
         }
-        return Ok(out);
+        return r.nothing_read().map_or(Ok(out), Err);
     }
     let node_count = doc.nodes().count();
     for scene in scenes {
@@ -502,13 +696,13 @@ pub(crate) fn read(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErr
             }
             let m = parent * node_matrix(&node);
             if let Some(mesh) = node.mesh() {
-                add_mesh(&mut out, &mesh, m, &buffers, max_corners)?;
+                add_mesh(&mut out, &mesh, m, &mut r)?;
             }
             let children: Vec<_> = node.children().collect();
             stack.extend(children.into_iter().rev().map(|c| (c, m)));
         }
     }
-    Ok(out)
+    r.nothing_read().map_or(Ok(out), Err)
 }
 
 #[cfg(test)]
@@ -533,15 +727,20 @@ mod tests {
         assert!(percent_decode("%4").is_none());
     }
 
+    fn read_glb(data: &[u8], base: Option<&Path>) -> Result<PolyMesh, ReadErrorKind> {
+        read(data, base, true)
+    }
+
     #[test]
     fn glb_container_is_checked() {
-        let e = read(b"glTF\x02\0\0\0\x04\0\0\0", None).unwrap_err();
+        let e = read_glb(b"glTF\x02\0\0\0\x04\0\0\0", None).unwrap_err();
         assert!(matches!(e, ReadErrorKind::BadHeader { .. }), "{e}");
-        let e = read(b"glTF\x02\0\0\0\xff\0\0\0", None).unwrap_err();
-        assert!(matches!(e, ReadErrorKind::UnexpectedEof { .. }), "{e}");
-        let e = read(b"glTF\x01\0\0\0\x0c\0\0\0", None).unwrap_err();
+        let e = read_glb(b"glTF\x02\0\0\0\xff\0\0\0", None).unwrap_err();
+        assert!(matches!(e, ReadErrorKind::GlbLength { actual: 12, declared: 255 }), "{e}");
+        assert_eq!(e.to_string(), "file is 12 bytes but its GLB header declares 255 (truncated?)");
+        let e = read_glb(b"glTF\x01\0\0\0\x0c\0\0\0", None).unwrap_err();
         assert!(matches!(e, ReadErrorKind::Unsupported { .. }), "{e}");
-        let e = read(b"glTF\x02\0\0\0\x14\0\0\0\xff\xff\xff\xffJSON", None).unwrap_err();
+        let e = read_glb(b"glTF\x02\0\0\0\x14\0\0\0\xff\xff\xff\xffJSON", None).unwrap_err();
         assert!(matches!(e, ReadErrorKind::UnexpectedEof { .. }), "{e}");
     }
 }

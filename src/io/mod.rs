@@ -6,7 +6,8 @@
 //! job). Every reader takes untrusted bytes: a bad file gives a [`ReadError`] naming the file
 //! and the line (text) or byte offset (binary), never a panic, and no count from a header is
 //! used to allocate before it has been checked against the bytes left. NaN and infinite
-//! coordinates are read errors.
+//! coordinates are read errors; other vertex values (PLY scalars) are data and are kept as
+//! they are, NaN included.
 //!
 //! Writers of OBJ, PLY and OFF produce files that read back to the same mesh (GLB output
 //! triangulates and rounds to `f32`): coordinates are written as the
@@ -219,7 +220,8 @@ fn read_with_base(bytes: &[u8], format: Format, base: Option<&Path>) -> Result<P
         Format::Obj => obj::read(bytes),
         Format::Ply => ply::read(bytes),
         Format::Off => off::read(bytes),
-        Format::Gltf | Format::Glb => gltf::read(bytes, base),
+        Format::Gltf => gltf::read(bytes, base, false),
+        Format::Glb => gltf::read(bytes, base, true),
     }
 }
 
@@ -266,8 +268,9 @@ fn glb_bytes(mesh: &PolyMesh, format: Format, path: &Path) -> Result<Option<Vec<
 /// # Errors
 /// [`WriteErrorKind::UnknownExtension`] if `format` is not writable;
 /// [`WriteErrorKind::InvalidMesh`] with the [`MeshError`] naming the element if face
-/// offsets are inconsistent, an index or edge is out of range, a coordinate or scalar is
-/// not finite, a scalar array has the wrong length, or (OBJ) a face has no corners;
+/// offsets are inconsistent, an index or edge is out of range, a coordinate is not finite,
+/// a scalar array has the wrong length, or (OBJ) a face has no corners (NaN or infinite
+/// vertex scalars are written as they are);
 /// [`WriteErrorKind::BadPropertyName`] (PLY) for a scalar name that is empty, contains
 /// whitespace or is `x`, `y` or `z`; [`WriteErrorKind::Io`] from `w`.
 pub fn write_mesh_to(
@@ -316,7 +319,28 @@ pub(crate) fn check_writable(mesh: &PolyMesh, format: Format) -> Result<(), Writ
             return Err(invalid(MeshError::TooFewCorners { face: f as u32, arity: face.len() }));
         }
     }
-    crate::validate::check_values(mesh).map_err(invalid)?;
+    // Coordinates must be finite and edges in range. Vertex scalars need one value per
+    // vertex but may be NaN or infinite: they are data (PLY writes them as they are, the
+    // other formats do not store scalars).
+    for (v, p) in mesh.positions.iter().enumerate() {
+        if let Some(&value) = p.to_array().iter().find(|c| !c.is_finite()) {
+            return Err(invalid(MeshError::NonFiniteCoordinate { vertex: v as u32, value }));
+        }
+    }
+    for (e, edge) in mesh.edges.iter().enumerate() {
+        if let Some(&index) = edge.iter().find(|&&v| v as usize >= nv) {
+            return Err(invalid(MeshError::EdgeIndexOutOfRange { edge: e as u32, index, vertex_count: nv }));
+        }
+    }
+    for (name, values) in &mesh.vertex_scalars {
+        if values.len() != nv {
+            return Err(invalid(MeshError::ScalarLengthMismatch {
+                name: name.clone(),
+                len: values.len(),
+                vertex_count: nv,
+            }));
+        }
+    }
     if format == Format::Ply {
         for name in mesh.vertex_scalars.keys() {
             let bad = name.is_empty()

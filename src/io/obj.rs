@@ -51,6 +51,15 @@ pub(crate) fn read(data: &[u8]) -> Result<PolyMesh, ReadErrorKind> {
             _ => {}
         }
     }
+    if r.mesh.positions.is_empty() && r.mesh.face_count() == 0 && r.mesh.edges.is_empty() {
+        // Nothing read: an empty or comment-only file is an empty mesh, but control bytes
+        // (NUL, ...) mean binary data, which no OBJ file has: say so rather than return an
+        // empty mesh.
+        if let Some(at) = data.iter().position(|&b| is_binary(b)) {
+            let line = data[..at].iter().filter(|&&b| b == b'\n').count() as u64 + 1;
+            return Err(ReadErrorKind::NotText { at: Location::Line(line), byte: data[at], format: "OBJ" });
+        }
+    }
     let n = r.mesh.positions.len() as u64;
     // Forward references are recorded in file order, so the first failure is the earliest.
     if let Some(f) = r.forward.iter().find(|f| f.written as u64 > n) {
@@ -63,6 +72,12 @@ pub(crate) fn read(data: &[u8]) -> Result<PolyMesh, ReadErrorKind> {
         });
     }
     Ok(r.mesh)
+}
+
+/// A control byte that text files do not contain (whitespace, form feed, vertical tab and
+/// the DOS end-of-file mark 0x1a excepted).
+fn is_binary(b: u8) -> bool {
+    (b < 0x20 && !matches!(b, b'\t' | b'\n' | 0x0b | 0x0c | b'\r' | 0x1a)) || b == 0x7f
 }
 
 impl Reader {
@@ -273,6 +288,19 @@ mod tests {
         assert!(matches!(e, ReadErrorKind::BadNumber { .. }), "{e}");
         let e = read_str("v 0 0 0\nf 1 99999999999999\n").unwrap_err();
         assert!(matches!(e, ReadErrorKind::IndexOutOfRange { .. }), "{e}");
+    }
+
+    #[test]
+    fn binary_data_without_statements_is_not_an_empty_mesh() {
+        let e = read(b"# a comment\n\x00\x01\x02garbage\n").unwrap_err();
+        assert!(matches!(e, ReadErrorKind::NotText { at: Location::Line(2), byte: 0, format: "OBJ" }), "{e}");
+        assert!(e.to_string().contains("is this an OBJ file?"), "{e}");
+        // comments, unknown statements and Latin-1 text are still an empty mesh
+        let m = read(b"# caf\xe9\nmtllib x.mtl\nfoo bar\n\x1a").unwrap();
+        assert_eq!((m.vertex_count(), m.face_count()), (0, 0));
+        // binary bytes in a file with vertices are skipped as before
+        let m = read(b"v 0 0 0\n\x00\x01\n").unwrap();
+        assert_eq!(m.vertex_count(), 1);
     }
 
     #[test]

@@ -77,10 +77,10 @@ pub(crate) fn read(data: &[u8]) -> Result<PolyMesh, ReadErrorKind> {
     let needed = nv.saturating_mul(MIN_VERTEX_BYTES).saturating_add(nf.saturating_mul(MIN_FACE_BYTES));
     // The last line may lack its newline.
     if needed > t.left() + 1 {
-        return Err(ReadErrorKind::TooLarge {
+        return Err(ReadErrorKind::CountsTooLarge {
             at: Location::Line(t.line()),
-            what: "vertex and face",
-            count: nv.saturating_add(nf),
+            vertices: nv,
+            faces: nf,
             needed,
             left: t.left(),
         });
@@ -232,15 +232,25 @@ mod tests {
         ));
         assert!(matches!(
             e(b"OFF\n3 1 0\n0 0 0\n1 0 0\n"),
-            ReadErrorKind::TooLarge { .. } | ReadErrorKind::UnexpectedEof { .. }
+            ReadErrorKind::CountsTooLarge { .. } | ReadErrorKind::UnexpectedEof { .. }
         ));
-        assert!(matches!(e(b"OFF\n99999999999 1 0\n0 0 0\n"), ReadErrorKind::TooLarge { .. }));
+        assert!(matches!(e(b"OFF\n99999999999 1 0\n0 0 0\n"), ReadErrorKind::CountsTooLarge { .. }));
         assert!(matches!(e(b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n4000000000 0 1 2\n"), ReadErrorKind::TooLarge { .. }));
         assert!(matches!(
             e(b"OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n3 0 1 2\n"),
             ReadErrorKind::TrailingData { .. }
         ));
         assert!(matches!(e(b"OFF\n3 x 0\n"), ReadErrorKind::BadNumber { .. }));
+    }
+
+    #[test]
+    fn counts_past_the_end_name_both_counts() {
+        let e = read(b"OFF\n49 3 0\n0 0 0\n").unwrap_err();
+        assert!(matches!(e, ReadErrorKind::CountsTooLarge { vertices: 49, faces: 3, needed: 300, left: 6, .. }), "{e}");
+        assert_eq!(
+            e.to_string(),
+            "line 3: 49 vertices and 3 faces need at least 300 bytes but only 6 remain (truncated?)"
+        );
     }
 
     #[test]

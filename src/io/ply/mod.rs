@@ -3,7 +3,8 @@
 //! Read: every element and property the header declares, in file order. The `vertex` element
 //! needs scalar `x`, `y`, `z` (any numeric type); every *other scalar* vertex property goes
 //! into [`PolyMesh::vertex_scalars`](crate::mesh::PolyMesh::vertex_scalars) under its name
-//! (normals, colours, `quality`, ...), vertex list properties are skipped. The `face` element
+//! (normals, colours, `quality`, ...), as it is (NaN and infinities included: only
+//! coordinates must be finite), vertex list properties are skipped. The `face` element
 //! needs a list property `vertex_indices` or `vertex_index` (any integer count and index
 //! types); other face properties (flags, colours, texture-coordinate lists) are skipped. An
 //! `edge` element with scalar integer `vertex1` and `vertex2` goes into
@@ -160,9 +161,17 @@ fn bad(line: u64, expected: &'static str, found: &[u8]) -> ReadErrorKind {
     ReadErrorKind::BadHeader { at: Location::Line(line), expected, found: shown(found) }
 }
 
+/// The file ends inside the header, at `line`.
+fn truncated_header(line: u64) -> ReadErrorKind {
+    ReadErrorKind::UnexpectedEof { at: Location::Line(line), expected: "\"end_header\" (the header is truncated)" }
+}
+
 /// Parses the header up to and including `end_header`.
 pub(crate) fn parse_header(data: &[u8]) -> Result<Header, ReadErrorKind> {
     let magic_ok = data.starts_with(b"ply\n") || data.starts_with(b"ply\r\n");
+    if !magic_ok && !data.is_empty() && (b"ply\n".starts_with(data) || b"ply\r\n".starts_with(data)) {
+        return Err(truncated_header(1));
+    }
     if !magic_ok {
         return Err(ReadErrorKind::BadMagic { expected: "\"ply\" line", found: shown(&data[..data.len().min(16)]) });
     }
@@ -173,7 +182,7 @@ pub(crate) fn parse_header(data: &[u8]) -> Result<Header, ReadErrorKind> {
     loop {
         let rest = &data[pos..];
         let Some(nl) = rest.iter().position(|&b| b == b'\n') else {
-            return Err(ReadErrorKind::UnexpectedEof { at: Location::Line(line_no + 1), expected: "\"end_header\"" });
+            return Err(truncated_header(line_no + 1));
         };
         let raw = &rest[..nl];
         let line = raw.strip_suffix(b"\r").unwrap_or(raw);

@@ -277,18 +277,9 @@ fn read_vertices<V: Values>(src: &mut V, el: &Element, mesh: &mut PolyMesh) -> R
         for &(slot, ty) in &slots {
             match slot {
                 Slot::Coord(axis) => c[axis] = src.float(ty, "vertex coordinate")?,
-                Slot::Value(i) => {
-                    let v = src.float(ty, "vertex property")?;
-                    if !v.is_finite() {
-                        return Err(ReadErrorKind::NonFiniteProperty {
-                            at,
-                            vertex,
-                            property: names[i].clone(),
-                            value: v,
-                        });
-                    }
-                    values[i].push(v);
-                }
+                // Other scalars are data, NaN and infinities included: kept as they are
+                // (a user of one, such as `--sizing`, checks the values it needs).
+                Slot::Value(i) => values[i].push(src.float(ty, "vertex property")?),
                 Slot::Skip(k) => skip_prop(src, k)?,
             }
         }

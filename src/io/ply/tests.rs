@@ -166,8 +166,13 @@ fn malformed_bodies_give_typed_errors() {
     assert!(matches!(err(&body("3 0 x 2\n")), ReadErrorKind::BadNumber { .. }));
     let nan = format!("{HEAD}end_header\n0 0 0\n1 nan 0\n0 1 0\n");
     assert!(matches!(err(&nan), ReadErrorKind::NonFiniteCoordinate { vertex: 1, at: Location::Line(9), .. }));
-    let inf = format!("{HEAD}property float q\nend_header\n0 0 0 0\n1 0 0 inf\n0 1 0 0\n");
-    assert!(matches!(err(&inf), ReadErrorKind::NonFiniteProperty { vertex: 1, .. }));
+    // other vertex scalars are data: NaN and infinities are kept
+    let inf = format!("{HEAD}property float q\nend_header\n0 0 0 0\n1 0 0 inf\n0 1 0 nan\n");
+    let q = &read(inf.as_bytes()).unwrap().vertex_scalars["q"];
+    assert_eq!(q[..2], [0.0, f64::INFINITY]);
+    assert!(q[2].is_nan());
+    let nan_x = format!("{HEAD}property float q\nend_header\n0 0 0 0\nnan 0 0 1\n0 1 0 0\n");
+    assert!(matches!(err(&nan_x), ReadErrorKind::NonFiniteCoordinate { vertex: 1, .. }));
     let huge = "ply\nformat binary_little_endian 1.0\nelement vertex 4000000000\nproperty float x\nproperty float y\nproperty float z\nend_header\n";
     assert!(matches!(err(huge), ReadErrorKind::TooLarge { count: 4_000_000_000, .. }));
     let huge_list = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\nproperty float y\nproperty float z\n\
@@ -211,4 +216,46 @@ fn writers_round_trip_exactly_in_both_encodings_and_precisions() {
     let mut out2 = Vec::new();
     write(&once, &mut out2, &opts).unwrap();
     assert_eq!(out, out2);
+}
+
+#[test]
+fn non_finite_scalars_round_trip_through_every_encoding() {
+    let mut m = expected();
+    let values = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -0.0];
+    m.vertex_scalars.insert("quality".into(), values.clone());
+    // a double column too: a NaN with a payload that f32 cannot hold
+    let payload = f64::from_bits(0x7ff8_0000_dead_beef);
+    m.vertex_scalars.insert("wide".into(), vec![payload, 1.0 / 3.0, f64::NAN, 1.0]);
+    crate::io::check_writable(&m, crate::io::Format::Ply).unwrap();
+    for enc in [PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian] {
+        for precision in [Precision::Auto, Precision::F64] {
+            let opts = WriteOptions { ply_encoding: enc, precision };
+            let mut out = Vec::new();
+            write(&m, &mut out, &opts).unwrap();
+            let back = read(&out).unwrap_or_else(|e| panic!("{opts:?}: {e}"));
+            for (name, want) in &m.vertex_scalars {
+                let got = &back.vertex_scalars[name];
+                for (a, b) in want.iter().zip(got) {
+                    // binary keeps the bits; text keeps the value (NaN's payload and sign
+                    // have no text form)
+                    let same = a.to_bits() == b.to_bits() || enc == PlyEncoding::Ascii && a.is_nan() && b.is_nan();
+                    assert!(same, "{opts:?} {name}: {a} ({:#x}) read back as {b} ({:#x})", a.to_bits(), b.to_bits());
+                }
+            }
+            let mut again = Vec::new();
+            write(&back, &mut again, &opts).unwrap();
+            assert!(again == out, "{opts:?}: second write differs");
+        }
+    }
+}
+
+#[test]
+fn a_file_ending_inside_the_header_says_so() {
+    for src in ["ply", "ply\r", "pl", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x"] {
+        let e = err(src);
+        assert!(matches!(e, ReadErrorKind::UnexpectedEof { .. }), "{src:?}: {e}");
+        assert!(e.to_string().contains("end_header") && e.to_string().contains("truncated"), "{src:?}: {e}");
+    }
+    assert!(matches!(err("plyx\n"), ReadErrorKind::BadMagic { .. }));
+    assert!(matches!(err(""), ReadErrorKind::BadMagic { .. }));
 }

@@ -25,7 +25,8 @@ struct Column<'a> {
 }
 
 /// Writes a PLY file. The mesh must have passed [`crate::io::check_writable`] for PLY
-/// (indices in range, finite values, valid property names).
+/// (indices in range, finite coordinates, valid property names). Scalars may be NaN or
+/// infinite: binary keeps their bits, ASCII writes `NaN`, `inf` or `-inf`.
 pub(crate) fn write(mesh: &PolyMesh, w: &mut dyn Write, opts: &WriteOptions) -> io::Result<()> {
     let binary = opts.ply_encoding == PlyEncoding::BinaryLittleEndian;
     let pos_f32 = use_f32(opts.precision, mesh.positions.iter().flat_map(|p| p.to_array()));
