@@ -27,7 +27,8 @@ impl Drop for TempGuard {
 /// Unix). Readers of `path` see either the old contents or the complete new contents, never
 /// a partial file.
 ///
-/// The temporary file is named `.<file name>.<pid>.<n>.tmp`. If the target exists, its
+/// The temporary file is named `.<file name>.<pid>.<n>.tmp` (with at most the first 100
+/// bytes of the file name). If the target exists, its
 /// permissions are copied to the new file. On any error, and if `write` panics, the
 /// temporary file is removed and `path` is left untouched.
 ///
@@ -59,10 +60,16 @@ where
         _ => PathBuf::from("."),
     };
     let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.{n}.tmp", std::process::id()));
-    let tmp = dir.join(tmp_name);
+    // (at most 100 bytes of the name, so a target name near the file system's limit of
+    // 255 still has a temporary file)
+    let mut short = String::new();
+    for c in name.to_string_lossy().chars() {
+        if short.len() + c.len_utf8() > 100 {
+            break;
+        }
+        short.push(c);
+    }
+    let tmp = dir.join(format!(".{short}.{}.{n}.tmp", std::process::id()));
 
     let file = OpenOptions::new().write(true).create_new(true).open(&tmp)?;
     let mut guard = TempGuard { path: Some(tmp.clone()) };
@@ -118,6 +125,17 @@ mod tests {
         write_atomic(&p, |w: &mut dyn Write| w.write_all(b"new")).unwrap();
         assert_eq!(fs::read_to_string(&p).unwrap(), "new");
         assert_eq!(entries(&d), vec!["a.txt"]);
+        fs::remove_dir_all(&d).unwrap();
+    }
+
+    #[test]
+    fn a_name_near_the_length_limit_still_gets_a_temporary_file() {
+        let d = scratch("long");
+        let name = format!("{}é.obj", "x".repeat(245));
+        let p = d.join(&name);
+        write_atomic(&p, |w: &mut dyn Write| w.write_all(b"new")).unwrap();
+        assert_eq!(fs::read_to_string(&p).unwrap(), "new");
+        assert_eq!(entries(&d), vec![name]);
         fs::remove_dir_all(&d).unwrap();
     }
 
