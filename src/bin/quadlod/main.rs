@@ -21,8 +21,8 @@ use std::process::ExitCode;
 #[derive(Parser, Debug)]
 #[command(name = "quadlod", version, about, long_about = None, propagate_version = true)]
 struct Cli {
-    /// Hide progress bars (they are also hidden when stderr is not a terminal) and the
-    /// summary lines; repairs of the input, warnings and errors are still reported.
+    /// Hide progress bars (they are also hidden when stderr is not a terminal) and some
+    /// informational lines; repairs of the input, warnings and errors are always reported.
     #[arg(short, long, global = true)]
     quiet: bool,
     /// Worker threads for parallel batch work (default: all cores). Results are identical

@@ -41,9 +41,10 @@ pub struct Args {
     /// Skip the final global smoothing (step 3).
     #[arg(long)]
     pub no_final_smoothing: bool,
-    /// Local smoothing iterations after each collapse (paper: 20).
-    #[arg(long, default_value_t = Options::default().local_iterations, value_name = "N")]
-    pub local_iterations: usize,
+    /// Local smoothing iterations after each collapse (paper: 20), 0 to 1000.
+    #[arg(long, default_value_t = Options::default().local_iterations as u64, value_name = "N",
+          value_parser = clap::value_parser!(u64).range(0..=1000))]
+    pub local_iterations: u64,
     /// Relaxation factor of the smoothing, in (0, 2): 1 moves each vertex to the rest point
     /// of its springs, more over-relaxes (faster convergence, more regular quads).
     #[arg(long, default_value_t = Options::default().relaxation, value_name = "R")]
@@ -89,7 +90,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         keep_doublets: args.keep_doublets,
         rotations: !args.no_rotations,
         final_smoothing: !args.no_final_smoothing,
-        local_iterations: args.local_iterations,
+        local_iterations: args.local_iterations as usize,
         relaxation: args.relaxation,
         spread_threshold_rel_mu: args.spread_threshold,
         corner_angle_deg: args.border_corner_angle,
