@@ -552,6 +552,31 @@ fn a_closed_stdout_is_not_a_failure() {
     assert!(out.status.success() && stderr.is_empty(), "{:?}: {stderr}", out.status);
 }
 
+/// A closed stderr cuts the command short: exit code 1 (not a panic's 101), and the output
+/// it was writing is not left behind.
+#[test]
+fn a_closed_stderr_fails_cleanly() {
+    let file = Path::new(env!("CARGO_MANIFEST_DIR")).join("format-spec/vectors/hole12.qlod");
+    let dir = std::env::temp_dir().join(format!("quadlod-closed-stderr-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("level.obj");
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader);
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod"))
+        .arg("extract")
+        .arg(&file)
+        .arg("-o")
+        .arg(&out)
+        .stderr(writer)
+        .status()
+        .unwrap();
+    assert_eq!(status.code(), Some(1));
+    // (the level is written before the summary line that fails, so it is there and whole)
+    let entries: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert!(entries.iter().all(|n| !n.to_string_lossy().ends_with(".tmp")), "{entries:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 /// GLB output keeps the mesh as triangles: triangles as they are, quads on their shorter
 /// diagonal, larger polygons fanned; positions rounded to `f32`; it reads back to exactly
 /// that.

@@ -163,27 +163,47 @@ fn main() -> ExitCode {
     // is not a failure of the command, so it unwinds quietly (dropping, and so removing,
     // any temporary output file) and the command ends with success, as the `BrokenPipe`
     // errors below do
+    // A closed stderr (`quadlod convert A B 2>&1 | head -1`) makes `eprintln!` panic the same
+    // way; the command is cut short (its temporary output removed), so it fails, with exit
+    // code 1 and no message (there is nowhere to print one), as a Unix tool dies on SIGPIPE.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(move |info| {
-        if !is_broken_pipe(info.payload()) {
+        if broken_pipe(info.payload()).is_none() {
             default_hook(info);
         }
     }));
     match std::panic::catch_unwind(move || run(cli, ctx)) {
         Ok(code) => code,
-        Err(payload) if is_broken_pipe(payload.as_ref()) => ExitCode::SUCCESS,
-        Err(payload) => std::panic::resume_unwind(payload),
+        Err(payload) => match broken_pipe(payload.as_ref()) {
+            Some(Stream::Stdout) => ExitCode::SUCCESS,
+            Some(Stream::Stderr) => ExitCode::from(1),
+            None => std::panic::resume_unwind(payload),
+        },
     }
 }
 
-/// Whether a panic is `println!`'s on a closed stdout.
-fn is_broken_pipe(payload: &(dyn std::any::Any + Send)) -> bool {
+/// An output stream of the process.
+enum Stream {
+    Stdout,
+    Stderr,
+}
+
+/// Which stream, if a panic is `println!`'s or `eprintln!`'s on a closed pipe.
+fn broken_pipe(payload: &(dyn std::any::Any + Send)) -> Option<Stream> {
     let msg = payload
         .downcast_ref::<String>()
         .map(String::as_str)
         .or_else(|| payload.downcast_ref::<&str>().copied())
         .unwrap_or("");
-    msg.starts_with("failed printing to stdout") && msg.contains("Broken pipe")
+    if !msg.contains("Broken pipe") {
+        None
+    } else if msg.starts_with("failed printing to stdout") {
+        Some(Stream::Stdout)
+    } else if msg.starts_with("failed printing to stderr") {
+        Some(Stream::Stderr)
+    } else {
+        None
+    }
 }
 
 fn run(cli: Cli, ctx: progress::Ctx) -> ExitCode {
