@@ -27,7 +27,6 @@ fn read_kind(e: &ReadErrorKind) -> &'static str {
         ReadErrorKind::BadNumber { .. } => "BadNumber",
         ReadErrorKind::IndexOutOfRange { .. } => "IndexOutOfRange",
         ReadErrorKind::NonFiniteCoordinate { .. } => "NonFiniteCoordinate",
-        ReadErrorKind::NonFiniteProperty { .. } => "NonFiniteProperty",
         ReadErrorKind::Unsupported { .. } => "Unsupported",
         ReadErrorKind::TooLarge { .. } => "TooLarge",
         ReadErrorKind::TrailingData { .. } => "TrailingData",
@@ -714,6 +713,10 @@ fn gltf_external_buffers_are_regular_files_read_up_to_byte_length() {
     let path = write("abs.gltf", &dir.path("long.bin").to_string_lossy(), &mut doc);
     let e = io::read_mesh(&path).unwrap_err().to_string();
     assert!(e.contains("a relative path"), "{e}");
+    // control characters from the document are escaped in the message
+    let path = write("esc.gltf", "%1B%5B31mRED%0Afake", &mut doc);
+    let e = io::read_mesh(&path).unwrap_err().to_string();
+    assert!(!e.chars().any(char::is_control) && e.contains("\\u{1b}[31mRED\\nfake"), "{e}");
     #[cfg(unix)]
     {
         // /dev/zero never ends, a FIFO blocks: both are refused before they are opened

@@ -240,6 +240,14 @@ impl Header {
         if quads_base == 0 || quads_base > quads_full {
             return invalid(20, "quads_base", quads_base.to_string(), format!("in 1..={quads_full} (quads_full)"));
         }
+        if vertices_full < 4 {
+            return invalid(
+                32,
+                "vertices_full",
+                vertices_full.to_string(),
+                ">= 4 (a base mesh has at least 4 vertices)".into(),
+            );
+        }
         if vertices_base < 4 || vertices_base > vertices_full || vertices_base > 4 * quads_base {
             let max = vertices_full.min(quads_base.saturating_mul(4));
             return invalid(

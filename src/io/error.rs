@@ -127,20 +127,6 @@ pub enum ReadErrorKind {
         /// The value.
         value: f64,
     },
-    /// A vertex property other than the position is NaN or infinite. No longer produced by
-    /// the readers (such values are data, kept as they are; see
-    /// [`crate::io`]), kept for compatibility.
-    #[error("{at}: vertex {vertex} has a non-finite {property:?} value ({value})")]
-    NonFiniteProperty {
-        /// Where.
-        at: Location,
-        /// 0-based vertex index.
-        vertex: u64,
-        /// The property name.
-        property: String,
-        /// The value.
-        value: f64,
-    },
     /// The file uses a variant of its format that this reader does not support.
     #[error("{at}: unsupported {what}: {found:?}")]
     Unsupported {
@@ -341,13 +327,23 @@ pub enum WriteErrorKind {
 /// The largest vertex or corner count (indices are `u32`, and `u32::MAX` marks "none").
 pub(crate) const LIMIT: u64 = u32::MAX as u64 - 1;
 
-/// Truncates a found token for an error message.
+/// Truncates a found token for an error message (and escapes its control characters, see
+/// [`printable`]).
 pub(crate) fn shown(bytes: &[u8]) -> String {
     const MAX: usize = 40;
-    let s = String::from_utf8_lossy(&bytes[..bytes.len().min(MAX)]).into_owned();
+    let s = printable(&String::from_utf8_lossy(&bytes[..bytes.len().min(MAX)]));
     if bytes.len() > MAX {
         s + "..."
     } else {
         s
     }
+}
+
+/// `s` with its control characters escaped (`\u{1b}`, `\n`), so that text taken from a file
+/// cannot move the cursor, recolour the terminal or fake a line of output in an error.
+pub(crate) fn printable(s: &str) -> String {
+    if !s.chars().any(char::is_control) {
+        return s.to_string();
+    }
+    s.chars().map(|c| if c.is_control() { c.escape_default().to_string() } else { c.to_string() }).collect()
 }

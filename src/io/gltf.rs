@@ -170,10 +170,12 @@ fn percent_decode(uri: &str) -> Option<String> {
 ///
 /// The file is checked to be a regular file before it is opened (a FIFO would block the
 /// open, a device such as `/dev/zero` never ends) and again after; only `len` bytes are
-/// read, so a large file is not read in full.
+/// read, so a large file is not read in full. (A path swapped for a FIFO between the check
+/// and the open could still block the open; memory stays bounded.)
 fn read_external(i: usize, path: &Path, len: usize) -> Result<Vec<u8>, ReadErrorKind> {
     use std::io::Read;
-    let shown_path = path.display().to_string();
+    // (the path comes from the document: its control characters are escaped)
+    let shown_path = super::error::printable(&path.display().to_string());
     let unreadable = |e: std::io::Error| data_err("buffer", i, "a readable file", format!("{shown_path}: {e}"));
     let not_regular = |ty: std::fs::FileType| {
         data_err("buffer", i, "a regular file", format!("{shown_path}, which is {}", file_type_name(ty)))
@@ -260,8 +262,12 @@ fn load_buffers(doc: &gltf::Document, bin: Option<&[u8]>, base: Option<&Path>) -
                     })?;
                     let rel = percent_decode(uri)
                         .ok_or_else(|| data_err("buffer", i, "a valid percent-encoded path", shown(uri.as_bytes())))?;
-                    // Relative to the document's directory: a rooted path would replace it.
-                    if Path::new(&rel).has_root() {
+                    // Relative to the document's directory: a rooted path (or, on Windows, a
+                    // drive prefix such as `C:` from `C%3A`) would replace it.
+                    let rooted = Path::new(&rel)
+                        .components()
+                        .any(|c| matches!(c, std::path::Component::Prefix(_) | std::path::Component::RootDir));
+                    if rooted {
                         return Err(data_err("buffer", i, "a data URI or a relative path", shown(uri.as_bytes())));
                     }
                     read_external(i, &base.join(rel), len)?

@@ -183,7 +183,8 @@ pub(crate) fn drop_zero_area(
 }
 
 /// Drops every face whose vertex set equals that of an earlier face (the earliest is kept),
-/// or reports the first such face as an error with the repair off. O(n log n).
+/// or reports the first such face as an error with the repair off; the two faces of a closed
+/// pillow are not duplicates ([`keep_pillows`]). O(n log n).
 pub(crate) fn drop_duplicates(
     faces: Faces,
     opts: &RepairOptions,

@@ -57,7 +57,8 @@ pub struct RepairOptions {
     /// Drop faces with fewer than 3 distinct vertices or zero area; remove consecutive
     /// repeated corners.
     pub drop_degenerate_faces: bool,
-    /// Drop faces with the same vertex set as an earlier face.
+    /// Drop faces with the same vertex set as an earlier face (except the second face of a
+    /// closed two-face pillow, see the [module docs](self)).
     pub drop_duplicate_faces: bool,
     /// Drop vertices no face uses.
     pub drop_unreferenced_vertices: bool,

@@ -173,6 +173,20 @@ fn a_closed_two_face_pillow_is_no_duplicate() {
     // and the triangle pillow
     let t = PolyMesh::from_faces(pos[..3].to_vec(), &[vec![0, 1, 2], vec![2, 1, 0]]);
     assert_eq!(strict(&t).unwrap().mesh.face_count(), 2);
+    // triangulated (mixed arity, or on request), the pillow becomes a closed tetrahedron
+    // whichever diagonal is shorter: the second quad is split on the other one
+    let mut mixed = m.clone();
+    mixed.positions.extend([p(5., 0., 0.), p(6., 0., 0.), p(5., 1., 0.)]);
+    mixed.push_face(&[4, 5, 6]);
+    let opts = RepairOptions { triangulate_quads: true, ..RepairOptions::default() };
+    for (mesh, o) in [(&mixed, RepairOptions::default()), (&m, opts)] {
+        let v = validate(mesh, &o).unwrap();
+        assert!(v.report.duplicate_faces.count == 0, "{}", v.report);
+        let ValidMesh::Tri(t) = &v.mesh else { panic!("not triangles") };
+        t.assert_invariants();
+        assert_eq!(t.triangle_count(), 4 + mesh.face_count() - 2);
+        assert_eq!(t.border_loops().len(), mesh.face_count() - 2);
+    }
     // a third copy, or the same order, is a duplicate
     let three = PolyMesh::from_faces(pos.clone(), &[vec![0, 1, 2, 3], vec![3, 2, 1, 0], vec![1, 0, 3, 2]]);
     assert!(matches!(strict(&three), Err(MeshError::DuplicateFace { .. })));

@@ -23,7 +23,7 @@ fn newell(pts: &[DVec3]) -> DVec3 {
 /// Splits every non-triangle face into triangles that keep its orientation.
 ///
 /// A quad is split on its shorter diagonal, unless that diagonal is already an edge of the
-/// mesh (the split would put three faces on it) or gives two triangles facing opposite ways
+/// mesh or the diagonal of a quad split before (the split would put three faces on it) or gives two triangles facing opposite ways
 /// (a concave quad) while the other diagonal does not. Polygons with 5 or more corners are
 /// ear-clipped in the plane of their Newell normal; if no ear is found (self-intersecting
 /// outlines) the rest is fanned. O(n log n) plus the ear clipping.
@@ -37,7 +37,9 @@ pub(crate) fn triangulate(faces: Faces, positions: &[DVec3], report: &mut Repair
     }
     edges.sort_unstable();
     edges.dedup();
-    let is_edge = |a: u32, b: u32| edges.binary_search(&key(a, b)).is_ok();
+    // and the diagonals of the quads split so far (a closed two-quad pillow, split twice on
+    // the same diagonal, would put four triangles on it and lose its back half as duplicates)
+    let mut split_on = std::collections::HashSet::new();
 
     let mut out = Faces::new();
     let mut pts = Vec::new();
@@ -57,11 +59,13 @@ pub(crate) fn triangulate(faces: Faces, positions: &[DVec3], report: &mut Repair
             let facing = |t: [usize; 3]| (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]).dot(n) > 0.0;
             let splits = [[[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]]];
             let len2 = [pts[0].distance_squared(pts[2]), pts[1].distance_squared(pts[3])];
+            let is_edge = |a: u32, b: u32| edges.binary_search(&key(a, b)).is_ok() || split_on.contains(&key(a, b));
             let existing = [is_edge(c[0], c[2]), is_edge(c[1], c[3])];
             // lexicographic: avoid an existing edge, then folded triangles, then length
             let score = |s: usize| (existing[s], !(facing(splits[s][0]) && facing(splits[s][1])), len2[s]);
             let s = if score(1) < score(0) { 1 } else { 0 };
             tris.extend_from_slice(&splits[s]);
+            split_on.insert(if s == 0 { key(c[0], c[2]) } else { key(c[1], c[3]) });
         } else {
             ear_clip(&pts, &mut tris);
         }

@@ -595,6 +595,9 @@ fn huge_and_inconsistent_counts_are_refused_before_allocating() {
         let k = kind(run(&with_header_u32(&b, at, v), 1));
         assert!(matches!(k, K::Invalid { .. } | K::OutOfRange { .. } | K::Mismatch { .. }), "field {at} = {v}: {k:?}");
     }
+    // fewer than 4 vertices in all is blamed on vertices_full, not on the base
+    let e = Lod::from_bytes(with_header_u32(&b, 32, 3)).unwrap_err();
+    assert!(matches!(e.kind, K::Invalid { what: "vertices_full", .. }) && e.offset == 32, "{e}");
     // the message names the field and its allowed range
     let e = Lod::from_bytes(with_header_u32(&b, 20, 0)).unwrap_err();
     assert_eq!(e.to_string(), format!("byte 20: quads_base = 0: must be in 1..={} (quads_full)", le32(&b, 28)));

@@ -48,23 +48,38 @@ pub struct GuideArgs {
 }
 
 impl GuideArgs {
+    /// Checks the numeric options (before any file is read, so a bad value fails at once).
+    ///
+    /// # Errors
+    /// A value out of its range, named by its flag.
+    pub fn check(&self) -> anyhow::Result<()> {
+        if !self.no_creases && !(0.0..=180.0).contains(&self.crease_angle) {
+            bail!("--crease-angle must be in [0, 180] degrees, got {}", self.crease_angle);
+        }
+        for (flag, x) in [
+            ("--feature-radius", self.feature_radius),
+            ("--feature-min-length", self.feature_min_length),
+            ("--corner-cluster", self.corner_cluster),
+        ] {
+            if !(x >= 0.0 && x.is_finite()) {
+                bail!("{flag} must be a non-negative number, got {x}");
+            }
+        }
+        if let Some(s) = self.adaptive.filter(|s| !(*s >= 0.0 && s.is_finite())) {
+            bail!("--adaptive must be a non-negative number, got {s}");
+        }
+        Ok(())
+    }
+
     /// Applies the options to `opts` and reads the guides they name.
     ///
     /// # Errors
     /// An unreadable or malformed feature or sizing file, a missing PLY property.
     pub fn resolve(&self, input: &Path, loaded: &LoadedQuads, opts: &mut Options) -> anyhow::Result<Guides> {
-        if !(0.0..=180.0).contains(&self.crease_angle) {
-            bail!("--crease-angle must be in [0, 180] degrees, got {}", self.crease_angle);
-        }
+        self.check()?;
         opts.crease_angle_deg = if self.no_creases { None } else { Some(self.crease_angle) };
         opts.feature_radius = self.feature_radius;
-        if !(self.feature_min_length >= 0.0 && self.feature_min_length.is_finite()) {
-            bail!("--feature-min-length must be a non-negative number, got {}", self.feature_min_length);
-        }
         opts.feature_min_length_rel_mu = self.feature_min_length;
-        if !(self.corner_cluster >= 0.0 && self.corner_cluster.is_finite()) {
-            bail!("--corner-cluster must be a non-negative number, got {}", self.corner_cluster);
-        }
         opts.corner_cluster_rel_mu = self.corner_cluster;
         let mut guides = Guides::default();
         let raw = &loaded.input;
@@ -78,9 +93,6 @@ impl GuideArgs {
             guides.lines.extend(features::chain_edges(&raw.positions, &raw.edges, FeatureSource::User));
         }
         if let Some(s) = self.adaptive {
-            if !(s >= 0.0 && s.is_finite()) {
-                bail!("--adaptive must be a non-negative number, got {s}");
-            }
             guides.density = Some(DensitySpec::Curvature(s));
         }
         if let Some(src) = &self.sizing {

@@ -78,6 +78,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     if !(0.0..=180.0).contains(&args.border_corner_angle) {
         bail!("--border-corner-angle must be in [0, 180] degrees, got {}", args.border_corner_angle);
     }
+    args.guides.check()?;
     let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
     let loaded = load_quads(&args.input, &repairs, ctx)?;
     let m0 = &loaded.quads;
