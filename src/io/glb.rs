@@ -39,6 +39,7 @@
 //! with the Khronos validator, see the closing notes).
 
 use super::error::WriteErrorKind;
+use crate::mesh::diagonals::Diagonals;
 use crate::MeshError;
 use serde_json::{json, Value};
 
@@ -109,29 +110,22 @@ pub(crate) fn poly_level(mesh: &crate::PolyMesh, name: &str) -> Result<GlbLevel,
 #[derive(Debug)]
 pub(crate) struct QuadSplitter {
     doublet: Vec<bool>,
-    /// Sorted `(min << 32) | max` of every edge.
-    edges: Vec<u64>,
-}
-
-fn edge_key(a: u32, b: u32) -> u64 {
-    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
+    /// The mesh's edges (no diagonal taken yet).
+    edges: Diagonals,
 }
 
 impl QuadSplitter {
     /// The doublets and edges of the mesh of `vertices` vertices and faces `faces`.
     pub(crate) fn new<'a, I: Iterator<Item = &'a [u32]>>(vertices: usize, faces: impl Fn() -> I) -> QuadSplitter {
         let mut count = vec![0u8; vertices];
-        let mut edges = Vec::new();
         for f in faces() {
-            for (i, &v) in f.iter().enumerate() {
+            for &v in f {
                 if let Some(x) = count.get_mut(v as usize) {
                     *x = x.saturating_add(1);
                 }
-                edges.push(edge_key(v, f[(i + 1) % f.len()]));
             }
         }
-        edges.sort_unstable();
-        edges.dedup();
+        let edges = Diagonals::new(faces());
         // the neighbours of each vertex of two faces: four entries, two distinct for a doublet
         const NONE: u32 = u32::MAX;
         let mut nb: Vec<[u32; 4]> = count.iter().map(|_| [NONE; 4]).collect();
@@ -160,16 +154,11 @@ impl QuadSplitter {
         QuadSplitter { doublet, edges }
     }
 
-    fn is_edge(&self, a: u32, b: u32) -> bool {
-        self.edges.binary_search(&edge_key(a, b)).is_ok()
-    }
-
     /// The two triangles of each quad `(q, shorter02)` in order (`shorter02`: whether `0-2`
     /// is its shorter diagonal). A diagonal that is an edge of the mesh, or the diagonal of
     /// an earlier quad, would put a third triangle on it: the other one is taken instead
-    /// when it is free.
-    pub(crate) fn split_all(&self, quads: impl Iterator<Item = ([u32; 4], bool)>) -> Vec<[u32; 3]> {
-        let mut taken: std::collections::HashSet<u64> = std::collections::HashSet::new();
+    /// when it is free ([`Diagonals`]).
+    pub(crate) fn split_all(mut self, quads: impl Iterator<Item = ([u32; 4], bool)>) -> Vec<[u32; 3]> {
         let mut out = Vec::new();
         for (f, (q, shorter02)) in quads.enumerate() {
             let d = |i: usize| self.doublet.get(q[i] as usize).copied().unwrap_or(false);
@@ -179,14 +168,9 @@ impl QuadSplitter {
                 (true, true) => f % 2 == 0,
                 (false, false) => shorter02,
             };
-            let bad = |a: u32, b: u32| self.is_edge(a, b) || taken.contains(&edge_key(a, b));
-            let (b02, b13) = (bad(q[0], q[2]), bad(q[1], q[3]));
-            let on02 = if on02 { !b02 || b13 } else { b13 && !b02 };
-            if on02 {
-                taken.insert(edge_key(q[0], q[2]));
+            if self.edges.choose(q, on02) {
                 out.extend([[q[0], q[1], q[2]], [q[0], q[2], q[3]]]);
             } else {
-                taken.insert(edge_key(q[1], q[3]));
                 out.extend([[q[0], q[1], q[3]], [q[1], q[2], q[3]]]);
             }
         }

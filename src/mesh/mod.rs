@@ -1,6 +1,7 @@
 //! Mesh types: [`PolyMesh`] as read, and the checked [`TriMesh`] / [`QuadMesh`] with
 //! half-edge adjacency; input validation and repairs live in [`validate`](mod@crate::validate).
 
+pub(crate) mod diagonals;
 mod error;
 pub(crate) mod halfedge;
 mod ngon;

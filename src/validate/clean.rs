@@ -256,8 +256,8 @@ fn keep_pillows(faces: &Faces, first_of: &mut [u32]) {
     if pairs.is_empty() {
         return;
     }
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
-    let mut uses: std::collections::HashMap<(u32, u32), u32> = std::collections::HashMap::new();
+    let key = crate::mesh::diagonals::edge_key;
+    let mut uses: std::collections::HashMap<u64, u32> = std::collections::HashMap::new();
     for &(a, _) in &pairs {
         let c = faces.face(a);
         for i in 0..c.len() {

@@ -3,17 +3,13 @@
 
 use super::clean::Faces;
 use super::report::RepairReport;
+use crate::mesh::diagonals::Diagonals;
 use glam::{DVec2, DVec3};
 
 /// Polygons with more corners than this are fanned instead of ear-clipped (the clipper is
 /// O(k^2)-O(k^3) in the corner count k; real files have small polygons, and a fan is still a
 /// valid, manifold triangulation).
 pub const EAR_CLIP_MAX_CORNERS: usize = 256;
-
-/// Undirected edge key.
-fn key(a: u32, b: u32) -> u64 {
-    (u64::from(a.min(b)) << 32) | u64::from(a.max(b))
-}
 
 fn newell(pts: &[DVec3]) -> DVec3 {
     let p0 = pts[0];
@@ -23,24 +19,13 @@ fn newell(pts: &[DVec3]) -> DVec3 {
 /// Splits every non-triangle face into triangles that keep its orientation.
 ///
 /// A quad is split on its shorter diagonal, unless that diagonal is already an edge of the
-/// mesh or the diagonal of a quad split before (the split would put three faces on it) or gives two triangles facing opposite ways
-/// (a concave quad) while the other diagonal does not. Polygons with 5 or more corners are
+/// mesh or the diagonal of a quad split before (the split would put three faces on it, see
+/// [`Diagonals`]) or gives two triangles facing opposite ways (a concave quad) while the
+/// other diagonal does not. Polygons with 5 or more corners are
 /// ear-clipped in the plane of their Newell normal; if no ear is found (self-intersecting
 /// outlines) the rest is fanned. O(n log n) plus the ear clipping.
 pub(crate) fn triangulate(faces: Faces, positions: &[DVec3], report: &mut RepairReport) -> Faces {
-    let mut edges: Vec<u64> = Vec::with_capacity(faces.corners.len());
-    for f in 0..faces.len() {
-        let c = faces.face(f);
-        for i in 0..c.len() {
-            edges.push(key(c[i], c[(i + 1) % c.len()]));
-        }
-    }
-    edges.sort_unstable();
-    edges.dedup();
-    // and the diagonals of the quads split so far (a closed two-quad pillow, split twice on
-    // the same diagonal, would put four triangles on it and lose its back half as duplicates)
-    let mut split_on = std::collections::HashSet::new();
-
+    let mut diagonals = Diagonals::new((0..faces.len()).map(|f| faces.face(f)));
     let mut out = Faces::new();
     let mut pts = Vec::new();
     let mut tris: Vec<[usize; 3]> = Vec::new();
@@ -59,13 +44,12 @@ pub(crate) fn triangulate(faces: Faces, positions: &[DVec3], report: &mut Repair
             let facing = |t: [usize; 3]| (pts[t[1]] - pts[t[0]]).cross(pts[t[2]] - pts[t[0]]).dot(n) > 0.0;
             let splits = [[[0, 1, 2], [0, 2, 3]], [[0, 1, 3], [1, 2, 3]]];
             let len2 = [pts[0].distance_squared(pts[2]), pts[1].distance_squared(pts[3])];
-            let is_edge = |a: u32, b: u32| edges.binary_search(&key(a, b)).is_ok() || split_on.contains(&key(a, b));
-            let existing = [is_edge(c[0], c[2]), is_edge(c[1], c[3])];
-            // lexicographic: avoid an existing edge, then folded triangles, then length
-            let score = |s: usize| (existing[s], !(facing(splits[s][0]) && facing(splits[s][1])), len2[s]);
-            let s = if score(1) < score(0) { 1 } else { 0 };
-            tris.extend_from_slice(&splits[s]);
-            split_on.insert(if s == 0 { key(c[0], c[2]) } else { key(c[1], c[3]) });
+            // lexicographic: avoid an existing or taken diagonal (`Diagonals`), then folded
+            // triangles, then length
+            let score = |s: usize| (!(facing(splits[s][0]) && facing(splits[s][1])), len2[s]);
+            let prefer02 = score(1).partial_cmp(&score(0)) != Some(std::cmp::Ordering::Less);
+            let on02 = diagonals.choose([c[0], c[1], c[2], c[3]], prefer02);
+            tris.extend_from_slice(&splits[usize::from(!on02)]);
         } else {
             ear_clip(&pts, &mut tris);
         }
