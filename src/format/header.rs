@@ -287,22 +287,18 @@ impl Header {
         if cell.is_nan() || cell <= 0.0 {
             return invalid(72, "cell", cell.to_string(), "> 0".into());
         }
-        // every grid point must have a finite position in f64 and in f32 (spec §6); the
-        // dequantization is monotonic in the grid coordinate, so the two ends suffice
-        let top = ((1u64 << bits) - 1) as f64;
-        for (a, &o) in origin.iter().enumerate() {
-            let hi = o + top * cell;
-            if !(hi.is_finite() && (o as f32).is_finite() && (hi as f32).is_finite()) {
-                return Err(DecodeError {
-                    offset: 48 + 8 * a as u64,
-                    kind: DecodeErrorKind::NotFinite { what: "grid extent (origin + (2^bits - 1) * cell, as f32)" },
-                });
-            }
+        // every grid point must have a finite position in f64 and in f32 (spec §6)
+        let quant = Quant { origin, cell, bits };
+        if let Some((a, ..)) = quant.non_finite_axis() {
+            return Err(DecodeError {
+                offset: 48 + 8 * a as u64,
+                kind: DecodeErrorKind::NotFinite { what: "grid extent (origin + (2^bits - 1) * cell, as f32)" },
+            });
         }
         let h = Header {
             version_major: major,
             version_minor: minor,
-            quant: Quant { origin, cell, bits },
+            quant,
             quads_base,
             vertices_base,
             quads_full,

@@ -480,19 +480,15 @@ pub fn encode_full(m0: &QuadMesh, opts: &BakeOptions) -> Result<Vec<u8>, BakeErr
     Ok(encode::encode_pass(&pass, m0, opts)?.bytes)
 }
 
-/// The reader's rule for the grid (spec §6): both ends of every axis finite in `f32`.
+/// The reader's rule for the grid (spec §6, [`Quant::non_finite_axis`]).
 fn check_grid(q: &Quant) -> Result<(), BakeError> {
-    let top = q.max() as f64;
-    for o in q.origin {
-        let hi = o + top * q.cell;
-        if !(hi.is_finite() && (o as f32).is_finite() && (hi as f32).is_finite()) {
-            return Err(BakeError::Input(format!(
-                "coordinates reach {:e}, beyond the format's f32 positions (|x| < 3.4e38)",
-                if (o as f32).is_finite() { hi } else { o }
-            )));
-        }
+    match q.non_finite_axis() {
+        Some((_, lo, hi)) => Err(BakeError::Input(format!(
+            "coordinates reach {:e}, beyond the format's f32 positions (|x| < 3.4e38)",
+            if (lo as f32).is_finite() { hi } else { lo }
+        ))),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn check_options(o: &BakeOptions) -> Result<(), BakeError> {

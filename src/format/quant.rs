@@ -29,6 +29,18 @@ impl Quant {
         (1i64 << self.bits) - 1
     }
 
+    /// The first axis on which some grid point has no finite position in `f64` or as `f32`
+    /// (spec §6), with that axis's two ends; `None` if every grid point has one. The
+    /// dequantization is monotonic in the grid coordinate, so the two ends suffice.
+    pub fn non_finite_axis(&self) -> Option<(usize, f64, f64)> {
+        let top = self.max() as f64;
+        self.origin.iter().enumerate().find_map(|(a, &lo)| {
+            let hi = lo + top * self.cell;
+            let finite = hi.is_finite() && (lo as f32).is_finite() && (hi as f32).is_finite();
+            (!finite).then_some((a, lo, hi))
+        })
+    }
+
     /// Nearest grid point of `p` (clamped to the grid).
     pub fn quantize(&self, p: DVec3) -> [i32; 3] {
         let a = p.to_array();
