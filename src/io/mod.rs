@@ -319,28 +319,9 @@ pub(crate) fn check_writable(mesh: &PolyMesh, format: Format) -> Result<(), Writ
             return Err(invalid(MeshError::TooFewCorners { face: f as u32, arity: face.len() }));
         }
     }
-    // Coordinates must be finite and edges in range. Vertex scalars need one value per
-    // vertex but may be NaN or infinite: they are data (PLY writes them as they are, the
-    // other formats do not store scalars).
-    for (v, p) in mesh.positions.iter().enumerate() {
-        if let Some(&value) = p.to_array().iter().find(|c| !c.is_finite()) {
-            return Err(invalid(MeshError::NonFiniteCoordinate { vertex: v as u32, value }));
-        }
-    }
-    for (e, edge) in mesh.edges.iter().enumerate() {
-        if let Some(&index) = edge.iter().find(|&&v| v as usize >= nv) {
-            return Err(invalid(MeshError::EdgeIndexOutOfRange { edge: e as u32, index, vertex_count: nv }));
-        }
-    }
-    for (name, values) in &mesh.vertex_scalars {
-        if values.len() != nv {
-            return Err(invalid(MeshError::ScalarLengthMismatch {
-                name: name.clone(),
-                len: values.len(),
-                vertex_count: nv,
-            }));
-        }
-    }
+    // finite coordinates, edges in range, one value per vertex for each scalar (which may
+    // be NaN or infinite: PLY writes them as they are, the other formats store no scalars)
+    crate::validate::check_values(mesh).map_err(invalid)?;
     if format == Format::Ply {
         for name in mesh.vertex_scalars.keys() {
             let bad = name.is_empty()

@@ -26,6 +26,22 @@ fn checked(path: &Path, poly: &quadlod::PolyMesh, repairs: &RepairOptions) -> an
     Ok(checked)
 }
 
+/// Fails unless `m` (read from `path`) has a face: an empty file, or one that is not a mesh
+/// of its extension's format, has nothing to `what` ("draw", "measure").
+///
+/// # Errors
+/// No face, naming the file.
+pub fn require_faces(path: &Path, m: &quadlod::PolyMesh, what: &str) -> anyhow::Result<()> {
+    if m.face_count() == 0 {
+        anyhow::bail!(
+            "{}: no faces to {what} ({} vertices; is it a mesh file of its extension's format?)",
+            path.display(),
+            m.positions.len()
+        );
+    }
+    Ok(())
+}
+
 /// A quad mesh ready for simplification, and the surface it must stay on.
 pub struct LoadedQuads {
     /// The quad mesh `M0` (the input, or its tri-to-quad conversion).

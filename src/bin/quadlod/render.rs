@@ -86,13 +86,7 @@ pub fn run(args: RenderArgs, quiet: bool) -> Result<()> {
     let meshes: Vec<PolyMesh> = args.meshes.iter().map(|p| Ok(read_mesh(p)?)).collect::<Result<_>>()?;
     let read_s = start.elapsed().as_secs_f64();
     for (path, m) in args.meshes.iter().zip(&meshes) {
-        if m.face_count() == 0 {
-            bail!(
-                "{}: no faces to draw ({} vertices; is it a mesh file of its extension's format?)",
-                path.display(),
-                m.positions.len()
-            );
-        }
+        crate::load::require_faces(path, m, "draw")?;
     }
     let opts = RenderOptions {
         width: args.size.0,

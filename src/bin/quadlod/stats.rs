@@ -94,13 +94,7 @@ pub fn run(ctx: &Ctx, args: &StatsArgs) -> anyhow::Result<()> {
     };
     let read = t0.elapsed().as_secs_f64();
     for (path, m) in std::iter::once((&args.mesh, &mesh)).chain(args.reference.iter().zip(&reference)) {
-        if m.face_count() == 0 {
-            anyhow::bail!(
-                "{}: no faces to measure ({} vertices; is it a mesh file of its extension's format?)",
-                path.display(),
-                m.positions.len()
-            );
-        }
+        crate::load::require_faces(path, m, "measure")?;
     }
     let t1 = Instant::now();
     let mut stats = metrics::mesh_stats(&mesh).with_context(|| format!("measuring {}", args.mesh.display()))?;
