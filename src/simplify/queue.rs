@@ -323,14 +323,8 @@ pub(crate) fn edge_rotation_profit(m: &WorkMesh, h: u32, spin: Spin) -> f64 {
     if m.twin(h) == INVALID {
         return 0.0;
     }
-    let [a, b, c, d, e, f] = hexagon(m, h);
-    let p = |x: u32| m.pos[x as usize];
-    let len = |x: u32, y: u32| p(x).distance(p(y));
-    let old = len(a, b);
-    match spin {
-        Spin::Ccw => rotation_profit(old, len(c, e), || ((len(b, d), len(e, d)), (len(a, f), len(c, f)))),
-        Spin::Cw => rotation_profit(old, len(d, f), || ((len(a, c), len(f, c)), (len(b, e), len(d, e)))),
-    }
+    let hex = hexagon(m, h);
+    spin_profit(m, hex, edge_length(m, h), spin)
 }
 
 /// [`edge_rotation_profit`] for both spins, `[Ccw, Cw]`: the hexagon and the old edge are
@@ -339,14 +333,21 @@ pub(crate) fn edge_rotation_profits(m: &WorkMesh, h: u32) -> [f64; 2] {
     if m.twin(h) == INVALID {
         return [0.0; 2];
     }
-    let [a, b, c, d, e, f] = hexagon(m, h);
-    let p = |x: u32| m.pos[x as usize];
-    let len = |x: u32, y: u32| p(x).distance(p(y));
-    let old = len(a, b);
-    [
-        rotation_profit(old, len(c, e), || ((len(b, d), len(e, d)), (len(a, f), len(c, f)))),
-        rotation_profit(old, len(d, f), || ((len(a, c), len(f, c)), (len(b, e), len(d, e)))),
-    ]
+    let hex = hexagon(m, h);
+    let old = edge_length(m, h);
+    [spin_profit(m, hex, old, Spin::Ccw), spin_profit(m, hex, old, Spin::Cw)]
+}
+
+/// The profit of one spin of the rotation of the edge `a-b` of hexagon `[a, b, c, d, e, f]`
+/// ([`hexagon`]), whose length is `old`: (old edge, new edge), then the two (old diagonal,
+/// new diagonal) pairs.
+#[inline]
+fn spin_profit(m: &WorkMesh, [a, b, c, d, e, f]: [u32; 6], old: f64, spin: Spin) -> f64 {
+    let len = |x: u32, y: u32| m.pos[x as usize].distance(m.pos[y as usize]);
+    match spin {
+        Spin::Ccw => rotation_profit(old, len(c, e), || ((len(b, d), len(e, d)), (len(a, f), len(c, f)))),
+        Spin::Cw => rotation_profit(old, len(d, f), || ((len(a, c), len(f, c)), (len(b, e), len(d, e)))),
+    }
 }
 
 /// The profit of an edge rotation from the old and new edge lengths and the two (old

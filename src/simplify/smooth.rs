@@ -371,7 +371,7 @@ impl Simplifier {
                 let moved = self.smooth_vertex(v);
                 self.report.smoothing_updates += 1;
                 if moved > thr {
-                    // `v`, then its edge neighbours in the order of `WorkMesh::neighbors_into`
+                    // `v`, then its edge neighbours
                     let (m, sched, stamp) = (&self.m, &mut self.sched, self.stamp);
                     let mut schedule = |u: u32| {
                         if sched[u as usize] != stamp {
@@ -380,14 +380,7 @@ impl Simplifier {
                         }
                     };
                     schedule(v);
-                    let mut last = INVALID;
-                    for h in m.outgoing(v) {
-                        schedule(m.dest(h));
-                        last = h;
-                    }
-                    if m.is_border_vertex(v) && last != INVALID {
-                        schedule(m.origin(prev(last)));
-                    }
+                    m.for_each_neighbor(v, schedule);
                 }
             }
             std::mem::swap(&mut active, &mut next);

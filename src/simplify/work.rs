@@ -150,13 +150,20 @@ impl WorkMesh {
 
     /// Edge neighbours of `v` (counter-clockwise), appended to `out`.
     pub fn neighbors_into(&self, v: u32, out: &mut Vec<u32>) {
+        self.for_each_neighbor(v, |u| out.push(u));
+    }
+
+    /// `f` for each edge neighbour of `v`, counter-clockwise (as [`Self::neighbors_into`]
+    /// lists them, without a buffer).
+    #[inline]
+    pub fn for_each_neighbor(&self, v: u32, mut f: impl FnMut(u32)) {
         let mut last = INVALID;
         for h in self.outgoing(v) {
-            out.push(self.dest(h));
+            f(self.dest(h));
             last = h;
         }
         if self.is_border_vertex(v) && last != INVALID {
-            out.push(self.origin(prev(last)));
+            f(self.origin(prev(last)));
         }
     }
 
