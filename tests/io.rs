@@ -36,6 +36,7 @@ fn read_kind(e: &ReadErrorKind) -> &'static str {
         ReadErrorKind::NotText { .. } => "NotText",
         ReadErrorKind::NotGlb { .. } => "NotGlb",
         ReadErrorKind::GlbLength { .. } => "GlbLength",
+        ReadErrorKind::GlbChunk { .. } => "GlbChunk",
         ReadErrorKind::GltfPrimitive { .. } => "GltfPrimitive",
         ReadErrorKind::NoTrianglePrimitives { .. } => "NoTrianglePrimitives",
         _ => "other",
@@ -849,6 +850,31 @@ fn glb_container_errors_say_what_is_wrong() {
     doc2["buffers"][0]["byteLength"] = serde_json::json!(buf.len() + 8);
     let e = read(&glb(&doc2, &buf)).unwrap_err().to_string();
     assert!(e.contains("the BIN chunk has 60 bytes, byteLength is 68"), "{e}");
+    // a chunk that runs past the GLB's declared length names both numbers
+    let mut cut = bytes.clone();
+    let short = (bytes.len() - 8) as u32;
+    cut[8..12].copy_from_slice(&short.to_le_bytes());
+    let e = read(&cut[..short as usize]).unwrap_err();
+    assert!(matches!(e.kind, ReadErrorKind::GlbChunk { .. }), "{e}");
+    let json_len = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+    let bin_at = 20 + json_len;
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "m.glb: GLB chunk at byte {bin_at}: its {} bytes run past the {short} bytes the GLB header declares \
+             ({} left; truncated?)",
+            buf.len(),
+            short as usize - bin_at - 8
+        )
+    );
+    // byteLength is required (and at least 1): a buffer without it is an error, not empty
+    let mut doc3 = doc.clone();
+    doc3["buffers"][0].as_object_mut().unwrap().remove("byteLength");
+    let e = read(&glb(&doc3, &buf)).unwrap_err().to_string();
+    assert!(e.contains("byteLength"), "{e}");
+    doc3["buffers"][0]["byteLength"] = serde_json::json!(0);
+    let e = read(&glb(&doc3, &buf)).unwrap_err().to_string();
+    assert!(e.contains("buffer 0") && e.contains("byteLength of at least 1"), "{e}");
     // a glTF JSON document named .glb is still read (nothing is lost); as .gltf, a broken
     // document is a JSON error
     assert!(io::read_mesh_bytes(doc.to_string().as_bytes(), Format::Glb, "m.glb").is_ok());

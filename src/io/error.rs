@@ -224,6 +224,18 @@ pub enum ReadErrorKind {
         /// The length in the GLB header.
         declared: u64,
     },
+    /// A GLB chunk runs past the length the GLB header declares.
+    #[error("GLB chunk at byte {at}: its {len} bytes run past the {declared} bytes the GLB header declares ({left} left; truncated?)")]
+    GlbChunk {
+        /// Offset of the chunk header.
+        at: u64,
+        /// The chunk's declared data length.
+        len: u64,
+        /// The length in the GLB header.
+        declared: u64,
+        /// Bytes from the chunk's data to the declared end.
+        left: u64,
+    },
     /// A glTF mesh primitive cannot be read as triangles (index count, POSITION type, ...).
     #[error("glTF mesh {mesh} primitive {primitive}: {problem}")]
     GltfPrimitive {

@@ -92,10 +92,12 @@ fn split_glb(data: &[u8]) -> Result<(&[u8], Option<&[u8]>), ReadErrorKind> {
         let len = le_u32(data, at)? as usize;
         let ty = le_u32(data, at + 4)?;
         let start = at + 8;
-        let end = start
-            .checked_add(len)
-            .filter(|&e| e <= data.len())
-            .ok_or(ReadErrorKind::UnexpectedEof { at: Location::Byte(at as u64), expected: "the GLB chunk length" })?;
+        let end = start.checked_add(len).filter(|&e| e <= data.len()).ok_or(ReadErrorKind::GlbChunk {
+            at: at as u64,
+            len: len as u64,
+            declared: length as u64,
+            left: length.saturating_sub(start) as u64,
+        })?;
         let chunk = &data[start..end];
         match ty {
             CHUNK_JSON if json.is_none() && at == 12 => json = Some(chunk),
@@ -234,6 +236,11 @@ fn load_buffers(doc: &gltf::Document, bin: Option<&[u8]>, base: Option<&Path>) -
     for buffer in doc.buffers() {
         let i = buffer.index();
         let len = buffer.length();
+        if len == 0 {
+            // glTF 2.0: byteLength is required and at least 1 (the gltf crate reads a missing
+            // one as 0, which would make every view of the buffer look out of range)
+            return Err(data_err("buffer", i, "a byteLength of at least 1", "0 or none"));
+        }
         let short = |what: &str, have: usize| {
             data_err("buffer", i, "at least byteLength bytes", format!("{what} has {have} bytes, byteLength is {len}"))
         };
@@ -747,6 +754,9 @@ mod tests {
         let e = read_glb(b"glTF\x01\0\0\0\x0c\0\0\0", None).unwrap_err();
         assert!(matches!(e, ReadErrorKind::Unsupported { .. }), "{e}");
         let e = read_glb(b"glTF\x02\0\0\0\x14\0\0\0\xff\xff\xff\xffJSON", None).unwrap_err();
+        assert!(matches!(e, ReadErrorKind::GlbChunk { at: 12, len: 0xffff_ffff, declared: 20, left: 0 }), "{e}");
+        // a chunk header cut off by the declared length
+        let e = read_glb(b"glTF\x02\0\0\0\x10\0\0\0\x04\0\0\0JSON", None).unwrap_err();
         assert!(matches!(e, ReadErrorKind::UnexpectedEof { .. }), "{e}");
     }
 }
