@@ -4,7 +4,7 @@
 //! bunny to 3000 quads). A triangle mesh is quadrangulated first (not timed). Under
 //! `valgrind --tool=callgrind` it shows where the simplifier spends its instructions.
 //! Environment variables `QUADLOD_SPREAD`, `QUADLOD_LOCAL_ITERATIONS` and
-//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_RELAXATION`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning), and
+//! `QUADLOD_GLOBAL_ITERATIONS`, `QUADLOD_RELAXATION`, `QUADLOD_VALENCE_WEIGHT`, `QUADLOD_COLLAPSES_PER_SMOOTHING` override those options (for tuning), and
 //! `QUADLOD_NO_FINAL_SMOOTHING` turns step 3 off; `--stats` also prints
 //! the Table 1 metrics of the result, `-o` writes it.
 use quadlod::oplog::NullSink;
@@ -36,6 +36,9 @@ fn main() {
     }
     if let Some(x) = env("QUADLOD_GLOBAL_ITERATIONS") {
         opts.global_iterations = x as usize;
+    }
+    if let Some(x) = env("QUADLOD_VALENCE_WEIGHT") {
+        opts.valence_weight = x;
     }
     if let Some(x) = env("QUADLOD_RELAXATION") {
         opts.relaxation = x;

@@ -197,6 +197,48 @@ fn over_relaxed_smoothing_needs_fewer_updates_for_the_same_quality() {
     assert!(std[1] < std[0] + 3.0 * 0.01, "homeometry std (sum of three) {std:?}");
 }
 
+/// The valence term of the edge rotations' profit (`Options::valence_weight`): on shapes
+/// without feature lines it gives more regular vertices at no cost in homeometry, and the
+/// invariants hold after every operation; 0 is the paper's rule.
+#[test]
+fn rotations_for_valence_make_more_vertices_regular() {
+    let paper = Options { valence_weight: 0.0, ..Options::default() };
+    let (mut reg, mut std, mut rot) = ([0.0; 2], [0.0; 2], [0usize; 2]);
+    // (`common::wavy` and the torus and tube have no sharp creases: no feature lines)
+    for m0 in [common::wavy(24, 0.6), common::torus(40, 16), common::cylinder(24, 16)] {
+        for (i, opts) in [paper.clone(), Options::default()].into_iter().enumerate() {
+            let (s, log) = run(&m0, Target::Ratio(0.25), opts);
+            let out = s.mesh();
+            assert_eq!((out.genus(), out.border_loops().len()), (m0.genus(), m0.border_loops().len()));
+            let (start, mut st) = (FaceState::from_quad_mesh(&m0), FaceState::from_quad_mesh(&m0));
+            log.replay_forward(&mut st).unwrap();
+            log.replay_backward(&mut st).unwrap();
+            assert_eq!(st, start, "the log undoes the run");
+            let st = quadlod::metrics::mesh_stats(&out.to_poly()).unwrap();
+            reg[i] += st.valence.regular_interior_pct.unwrap();
+            std[i] += st.homeometry.all.unwrap().std;
+            rot[i] += s.report().edge_rotations;
+        }
+    }
+    assert!(rot[1] > rot[0], "rotations {rot:?}");
+    assert!(reg[1] > reg[0] + 3.0 * 3.0, "regular % (sum of three) {reg:?}");
+    assert!(std[1] < std[0] + 3.0 * 0.005, "homeometry std (sum of three) {std:?}");
+}
+
+/// On the bunny at 3K quads the valence term makes the mesh far more regular than the
+/// paper's rule (66.9%) and lowers the homeometry deviation (0.122).
+#[test]
+fn bunny_at_3k_is_four_fifths_regular() {
+    let Some((_, tri, m0)) = common::shared_tri_quads("bunny.obj") else { return };
+    let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
+    s.run(Target::Quads(3000), &mut quadlod::oplog::NullSink, None);
+    let st = quadlod::metrics::mesh_stats(&s.mesh().to_poly()).unwrap();
+    let reg = st.valence.regular_interior_pct.unwrap();
+    let h = st.homeometry.all.unwrap();
+    assert!(reg > 77.0, "{reg}");
+    assert!(h.min > 0.6 && h.max < 2.45 && h.std < 0.11, "{h:?}");
+}
+
 #[test]
 fn smoothing_options_out_of_range_are_errors() {
     let m0 = common::grid(6, 6);
@@ -205,8 +247,52 @@ fn smoothing_options_out_of_range_are_errors() {
         Options { relaxation: 0.0, ..Options::default() },
         Options { spread_threshold_rel_mu: -0.1, ..Options::default() },
         Options { spread_threshold_rel_mu: f64::NAN, ..Options::default() },
+        Options { valence_weight: -0.1, ..Options::default() },
+        Options { valence_weight: f64::NAN, ..Options::default() },
+        Options { valence_weight: 11.0, ..Options::default() },
     ] {
         let e = Simplifier::new(&m0, None, opts).err().expect("an error");
         assert!(matches!(e, quadlod::simplify::SimplifyError::BadOption { .. }), "{e}");
+    }
+}
+
+/// `simplify --valence-weight`: out of [0, 10] (or not a number) is a usage error that names
+/// the option and writes nothing; 0 (the paper's rule) and the default both run.
+#[test]
+fn valence_weight_option_is_checked() {
+    let dir = common::TempDir::new("valence-weight");
+    let mesh = dir.path("torus.obj");
+    let t = common::torus(16, 8);
+    let mut obj = String::new();
+    for p in t.positions() {
+        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for q in t.faces() {
+        obj += &format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
+    }
+    std::fs::write(&mesh, obj).unwrap();
+    let out = dir.path("out.obj");
+    let run = |w: &[&str]| {
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod"))
+            .args(["-q", "simplify"])
+            .arg(&mesh)
+            .args(["--quads", "40"])
+            .args(w)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        (o.status.code(), String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    for bad in ["-1", "10.5", "nan"] {
+        let (code, err) = run(&["--valence-weight", bad]);
+        assert_ne!(code, Some(0), "{bad}: {err}");
+        assert!(err.contains("--valence-weight"), "{bad}: {err}");
+        assert!(!out.exists(), "{bad} wrote an output");
+    }
+    for ok in [&["--valence-weight", "0"][..], &[]] {
+        let (code, err) = run(ok);
+        assert_eq!(code, Some(0), "{ok:?}: {err}");
+        std::fs::remove_file(&out).unwrap();
     }
 }

@@ -79,7 +79,10 @@ pub struct BakeOptions {
     pub chunk_records: u32,
     /// zstd compression level (1 to 22). Default 19.
     pub zstd_level: i32,
-    /// The simplifier's settings.
+    /// The simplifier's settings. Default: [`Options::default`] with `valence_weight` 0 (the
+    /// paper's length-only rotation rule): a file stores every rotation and the moves that
+    /// follow it, and the rotations made for regular valences cost the bunny 24% more bytes
+    /// (472 KB against 587 KB) for levels 13 points more regular.
     pub simplify: Options,
 }
 
@@ -91,7 +94,7 @@ impl Default for BakeOptions {
             bits_per_axis: 16,
             chunk_records: 4096,
             zstd_level: 19,
-            simplify: Options::default(),
+            simplify: Options { valence_weight: 0.0, ..Options::default() },
         }
     }
 }

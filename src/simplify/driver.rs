@@ -64,6 +64,9 @@ pub struct Simplifier {
     pub(crate) move_epoch: u32,
     pub(crate) touched: Vec<u32>,
     pub(crate) fan_buf: Vec<u32>,
+    /// Per vertex: `(refresh epoch, valence offset)`, valences read by one
+    /// [`Self::refresh_queues`] call (see [`valence_offset`]).
+    pub(crate) valence_cache: Vec<(u32, Option<i64>)>,
     pub(crate) report: Report,
     pub(crate) started: bool,
     pub(crate) since_area: usize,
@@ -99,6 +102,17 @@ pub struct Simplifier {
 /// Fig. 4) are kept; this only stops new ones.
 fn leaves_pinned_doublet(m: &WorkMesh, cons: &[Constraint], p: &super::ops::diagonal_collapse::DiagonalPlan) -> bool {
     m.quad(p.face).iter().any(|&v| v != p.keep && v != p.gone && pinned_with(m, cons, v, 3))
+}
+
+/// `valence - regular` of `v` (regular: 4 inside, 3 on a border) for an edge rotation's
+/// profit, or `None` where the valence is not counted: at a pinned corner (its valence is the
+/// shape's) and, with `keep_doublets`, at a doublet (it is there on purpose).
+fn valence_offset(m: &WorkMesh, cons: &[Constraint], keep_doublets: bool, v: u32) -> Option<i64> {
+    let val = m.valence(v) as i64;
+    if cons[v as usize] == Constraint::Pinned || (keep_doublets && val == 2) {
+        return None;
+    }
+    Some(val - if m.is_border_vertex(v) { 3 } else { 4 })
 }
 
 /// True if `v` is a pinned interior vertex (a feature corner) with `faces` faces.
@@ -481,13 +495,33 @@ impl Simplifier {
         match e {
             RotateElem::Edge(h, s) => {
                 if self.m.face_alive(face_of(h)) {
-                    edge_rotation_profit(&self.m, h, s)
+                    edge_rotation_profit(&self.m, h, s, self.valence_unit(), &mut |v| self.valence_offset(v))
                 } else {
                     0.0
                 }
             }
             RotateElem::Vertex(v) => vertex_rotation_profit(&self.m, v),
         }
+    }
+
+    /// What one step of valence toward regular is worth in an edge rotation's profit (see
+    /// [`edge_rotation_profit`]): [`Options::valence_weight`](super::Options::valence_weight)
+    /// edge lengths `mu`.
+    #[inline]
+    fn valence_unit(&self) -> f64 {
+        if self.curves.has_attractors() {
+            // with feature lines enforced, rotations for valence made the lines' vertices
+            // fold quads over sharp creases (fandisk: flipped faces at 5 of 11 levels
+            // between 600 and 2,000 quads, none without); the paper's rule stays there
+            return 0.0;
+        }
+        self.opts.valence_weight * self.mu
+    }
+
+    /// `valence - regular` of `v` for an edge rotation's profit (see [`valence_offset`]).
+    #[inline]
+    fn valence_offset(&self, v: u32) -> Option<i64> {
+        valence_offset(&self.m, &self.cons, self.opts.keep_doublets, v)
     }
 
     /// Queues a profitable rotation (same scheme as [`Self::push_collapse`]).
@@ -531,6 +565,7 @@ impl Simplifier {
             // (after 2^32 calls: stamps of the first epoch could read as current)
             self.cs.iter_mut().for_each(|s| s.seen = 0);
             self.rs.iter_mut().for_each(|s| s.seen = 0);
+            self.valence_cache.iter_mut().for_each(|s| s.0 = 0);
             self.refresh_epoch = 1;
         }
         let class = |kind: u8| {
@@ -615,7 +650,20 @@ impl Simplifier {
             return;
         }
         // (what `rotate_profit` gives for each spin)
-        let profits = if self.m.face_alive(face_of(h)) { edge_rotation_profits(&self.m, h) } else { [0.0; 2] };
+        let profits = if self.m.face_alive(face_of(h)) {
+            // (valences cached for this refresh: no topology changes during it)
+            let unit = self.valence_unit();
+            let (m, cons, keep, cache) = (&self.m, &self.cons, self.opts.keep_doublets, &mut self.valence_cache);
+            edge_rotation_profits(m, h, unit, &mut |v| {
+                let slot = &mut cache[v as usize];
+                if slot.0 != epoch {
+                    *slot = (epoch, valence_offset(m, cons, keep, v));
+                }
+                slot.1
+            })
+        } else {
+            [0.0; 2]
+        };
         for (k, s) in spins.into_iter().enumerate() {
             if fresh[k] {
                 self.push_rotate_with(RotateElem::Edge(h, s), profits[k], force);

@@ -63,6 +63,17 @@ pub struct Options {
     pub keep_doublets: bool,
     /// Perform profitable rotations (Sec. 3.2.1). Default `true`.
     pub rotations: bool,
+    /// What making a vertex one step more regular (valence 4 inside, 3 on a border) is worth
+    /// in an edge rotation's profit, in current edge lengths `mu`: a rotation that brings
+    /// vertices to regular valence may lengthen its elements by up to that much per step
+    /// (see `edge_rotation_profit` in the source). 0 gives the paper's rule (lengths only).
+    /// Default 0.3: on the shared meshes without feature lines, at 1/3 and 1/7 of their
+    /// quads, it raises the share of regular vertices by 2.5 to 13 points (bunny at 3K: 80%
+    /// against 67%) and lowers the homeometry deviation, at the same distance to the
+    /// original surface, for about 25% more simplification time. Not used while feature
+    /// lines (creases, given lines) are enforced: there, rotations made for valence let quads
+    /// fold over sharp creases (fandisk). 0 to 10.
+    pub valence_weight: f64,
     /// Most rotations performed before each collapse (bounds rare cycles). Default 16.
     pub max_rotations_per_collapse: usize,
     /// Collapses between two local smoothing passes (the "fixed number of times" of step
@@ -124,6 +135,7 @@ impl Default for Options {
         Options {
             keep_doublets: false,
             rotations: true,
+            valence_weight: 0.3,
             max_rotations_per_collapse: 16,
             collapses_per_smoothing: 1,
             local_iterations: 20,

@@ -155,6 +155,13 @@ impl Simplifier {
                 range: ">= 0",
             });
         }
+        if !(0.0..=10.0).contains(&opts.valence_weight) {
+            return Err(SimplifyError::BadOption {
+                name: "valence_weight",
+                value: opts.valence_weight,
+                range: "[0, 10]",
+            });
+        }
         if !(opts.feature_radius >= 0.0 && opts.feature_radius.is_finite()) {
             return Err(SimplifyError::BadOption { name: "feature_radius", value: opts.feature_radius, range: ">= 0" });
         }
@@ -246,6 +253,7 @@ impl Simplifier {
             dirty: Vec::new(),
             touched: Vec::new(),
             fan_buf: Vec::new(),
+            valence_cache: vec![(0, None); nv],
             cq: MinQueue::default(),
             rq: MaxQueue::default(),
             report: Report { quads_in: m0.quad_count(), ..Report::default() },

@@ -28,11 +28,13 @@ pub struct Vector {
     pub opts: BakeOptions,
 }
 
-/// The vectors' smoothing is pinned (the full relaxation step, spread threshold 0.015) so
-/// that tuning the simplifier's defaults does not change the committed files; any change
-/// to the simplifier's operations or to the encoder still does.
+/// The vectors' smoothing and rotation priorities are pinned (the full relaxation step,
+/// spread threshold 0.015, the paper's length-only rotation rule) so that tuning the
+/// simplifier's defaults does not change the committed files; any change to the
+/// simplifier's operations or to the encoder still does.
 fn opts(chunk_records: u32, bits: u8) -> BakeOptions {
-    let simplify = Options { relaxation: 1.0, spread_threshold_rel_mu: 0.015, ..Options::default() };
+    let simplify =
+        Options { relaxation: 1.0, spread_threshold_rel_mu: 0.015, valence_weight: 0.0, ..Options::default() };
     BakeOptions { chunk_records, bits_per_axis: bits, simplify, ..BakeOptions::default() }
 }
 

@@ -37,6 +37,12 @@ pub struct BakeArgs {
     /// zstd level (1 to 22).
     #[arg(long, default_value_t = BakeOptions::default().zstd_level, value_name = "L")]
     pub zstd_level: i32,
+    /// The simplifier's weight of regular valences in edge rotations (see `quadlod simplify
+    /// --help`), 0 to 10. Default 0 here (the paper's rule): the rotations made for valence
+    /// make levels more regular (bunny at 3K quads: 80% against 67%) and the file larger
+    /// (bunny: 587 KB against 472 KB).
+    #[arg(long, default_value_t = BakeOptions::default().simplify.valence_weight, value_name = "W")]
+    pub valence_weight: f64,
     /// Apply no input repairs (any defect is an error).
     #[arg(long)]
     pub no_repair: bool,
@@ -110,6 +116,9 @@ pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
     }
     check_distinct(&args.input, &args.output)?;
     let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
+    if !(0.0..=10.0).contains(&args.valence_weight) {
+        bail!("--valence-weight must be in [0, 10], got {}", args.valence_weight);
+    }
     let loaded = load_quads(&args.input, &repairs, ctx)?;
     let opts = BakeOptions {
         base_quads: args.base_quads,
@@ -117,7 +126,7 @@ pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
         bits_per_axis: args.bits,
         chunk_records: args.chunk_records,
         zstd_level: args.zstd_level,
-        ..BakeOptions::default()
+        simplify: quadlod::simplify::Options { valence_weight: args.valence_weight, ..BakeOptions::default().simplify },
     };
     let t0 = Instant::now();
     let bar = ctx.bar(1, "smoothing");

@@ -38,6 +38,11 @@ pub struct Args {
     /// No edge or vertex rotations (paper Sec. 3.2.1).
     #[arg(long)]
     pub no_rotations: bool,
+    /// What making a vertex one step more regular is worth in an edge rotation's profit, in
+    /// edge lengths (0 to 10; 0: the paper's rule, lengths only). More regular meshes for
+    /// about 25% more time; not used while feature lines are enforced.
+    #[arg(long, default_value_t = Options::default().valence_weight, value_name = "W")]
+    pub valence_weight: f64,
     /// Skip the final global smoothing (step 3).
     #[arg(long)]
     pub no_final_smoothing: bool,
@@ -75,6 +80,9 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
             bail!("--ratio must be in (0, 1], got {r}");
         }
     }
+    if !(0.0..=10.0).contains(&args.valence_weight) {
+        bail!("--valence-weight must be in [0, 10], got {}", args.valence_weight);
+    }
     if !(0.0..=180.0).contains(&args.border_corner_angle) {
         bail!("--border-corner-angle must be in [0, 180] degrees, got {}", args.border_corner_angle);
     }
@@ -90,6 +98,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let mut opts = Options {
         keep_doublets: args.keep_doublets,
         rotations: !args.no_rotations,
+        valence_weight: args.valence_weight,
         final_smoothing: !args.no_final_smoothing,
         local_iterations: args.local_iterations as usize,
         relaxation: args.relaxation,
