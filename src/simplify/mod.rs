@@ -70,9 +70,9 @@ pub struct Options {
     /// Default 0.3: on the shared meshes without feature lines, at 1/3 and 1/7 of their
     /// quads, it raises the share of regular vertices by 2.5 to 13 points (bunny at 3K: 80%
     /// against 67%) and lowers the homeometry deviation, at the same distance to the
-    /// original surface, for about 25% more simplification time. Not used while feature
-    /// lines (creases, given lines) are enforced: there, rotations made for valence let quads
-    /// fold over sharp creases (fandisk). 0 to 10.
+    /// original surface, for 15-25% more simplification time (bunny to 3K: CPU +14%,
+    /// instructions +26%). Not used while feature lines (creases, given lines) are enforced:
+    /// there, rotations made for valence let quads fold over sharp creases (fandisk). 0 to 10.
     pub valence_weight: f64,
     /// Most rotations performed before each collapse (bounds rare cycles). Default 16.
     pub max_rotations_per_collapse: usize,

@@ -40,7 +40,7 @@ pub struct Args {
     pub no_rotations: bool,
     /// What making a vertex one step more regular is worth in an edge rotation's profit, in
     /// edge lengths (0 to 10; 0: the paper's rule, lengths only). More regular meshes for
-    /// about 25% more time; not used while feature lines are enforced.
+    /// 15-25% more time; not used while feature lines are enforced.
     #[arg(long, default_value_t = Options::default().valence_weight, value_name = "W")]
     pub valence_weight: f64,
     /// Skip the final global smoothing (step 3).
