@@ -198,8 +198,9 @@ fn over_relaxed_smoothing_needs_fewer_updates_for_the_same_quality() {
 }
 
 /// The valence term of the edge rotations' profit (`Options::valence_weight`): on shapes
-/// without feature lines it gives more regular vertices at no cost in homeometry, and the
-/// invariants hold after every operation; 0 is the paper's rule.
+/// without feature lines it gives more regular vertices with homeometry at most a little
+/// worse (0.005 std per shape allowed), and the invariants hold after
+/// every operation; 0 is the paper's rule.
 #[test]
 fn rotations_for_valence_make_more_vertices_regular() {
     let paper = Options { valence_weight: 0.0, ..Options::default() };

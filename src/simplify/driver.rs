@@ -106,13 +106,15 @@ fn leaves_pinned_doublet(m: &WorkMesh, cons: &[Constraint], p: &super::ops::diag
 
 /// `valence - regular` of `v` (regular: 4 inside, 3 on a border) for an edge rotation's
 /// profit, or `None` where the valence is not counted: at a pinned corner (its valence is the
-/// shape's) and, with `keep_doublets`, at a doublet (it is there on purpose).
+/// shape's) and, with `keep_doublets`, at a doublet (an interior vertex of valence 2: it is
+/// there on purpose).
 fn valence_offset(m: &WorkMesh, cons: &[Constraint], keep_doublets: bool, v: u32) -> Option<i64> {
     let val = m.valence(v) as i64;
-    if cons[v as usize] == Constraint::Pinned || (keep_doublets && val == 2) {
+    let border = m.is_border_vertex(v);
+    if cons[v as usize] == Constraint::Pinned || (keep_doublets && val == 2 && !border) {
         return None;
     }
-    Some(val - if m.is_border_vertex(v) { 3 } else { 4 })
+    Some(val - if border { 3 } else { 4 })
 }
 
 /// True if `v` is a pinned interior vertex (a feature corner) with `faces` faces.
