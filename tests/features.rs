@@ -344,14 +344,7 @@ fn malformed_side_files_are_refused_by_name_and_line() {
     let dir = common::TempDir::new("side-files");
     let mesh = dir.path("grid.obj");
     let g = common::grid(4, 4);
-    let mut obj = String::new();
-    for p in g.positions() {
-        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for q in g.faces() {
-        obj += &format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
-    }
-    std::fs::write(&mesh, obj).unwrap();
+    quadlod::io::write_mesh(&mesh, &g.to_poly(), &Default::default()).unwrap();
     let n = g.vertex_count();
     let side = dir.path("side.txt");
     let out = dir.path("out.obj");

@@ -264,14 +264,7 @@ fn valence_weight_option_is_checked() {
     let dir = common::TempDir::new("valence-weight");
     let mesh = dir.path("torus.obj");
     let t = common::torus(16, 8);
-    let mut obj = String::new();
-    for p in t.positions() {
-        obj += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for q in t.faces() {
-        obj += &format!("f {} {} {} {}\n", q[0] + 1, q[1] + 1, q[2] + 1, q[3] + 1);
-    }
-    std::fs::write(&mesh, obj).unwrap();
+    quadlod::io::write_mesh(&mesh, &t.to_poly(), &Default::default()).unwrap();
     let out = dir.path("out.obj");
     let run = |w: &[&str]| {
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_quadlod"))

@@ -391,23 +391,17 @@ fn spin_profit(
     };
     let gain = if unit > 0.0 { regularity_gain([offs[0], offs[1]], [offs[gi], offs[ki]]) } else { 0 };
     let new = len(g, k);
-    let paper = |gain: i64| {
-        // the paper's rule (a rotation that makes valences worse pays for it)
-        let p = rotation_profit(old, new, diagonals);
-        if p > 0.0 {
-            (p + unit * gain as f64).max(0.0)
-        } else {
-            0.0
-        }
-    };
+    // a profit of the paper's rule, with the valence term (a rotation that makes valences
+    // worse pays for it)
+    let with_bonus = |p: f64| if p > 0.0 { (p + unit * gain as f64).max(0.0) } else { 0.0 };
     if gain <= 0 {
-        return paper(gain);
+        return with_bonus(rotation_profit(old, new, diagonals));
     }
     let (d1, d2) = diagonals();
     let shortening = (old - new) + (d1.0 - d1.1 + d2.0 - d2.1) * std::f64::consts::FRAC_1_SQRT_2;
     let total = shortening + unit * gain as f64;
     if total <= 0.0 {
-        return 0.0; // (and the paper's profit, at most `shortening`, plus the bonus is no more)
+        return 0.0; // (and `with_bonus` of the paper's profit, at most `shortening`, is no more)
     }
     // the new faces (see `rotate_edge`): a rotation for valence must leave them convex
     let faces = match spin {
@@ -417,7 +411,7 @@ fn spin_profit(
     if faces.iter().all(|q| convex(m, *q)) {
         total
     } else {
-        paper(gain)
+        with_bonus(rotation_profit(old, new, || (d1, d2)))
     }
 }
 

@@ -116,9 +116,7 @@ pub fn bake(args: &BakeArgs, ctx: &Ctx) -> anyhow::Result<()> {
     }
     check_distinct(&args.input, &args.output)?;
     let repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
-    if !(0.0..=10.0).contains(&args.valence_weight) {
-        bail!("--valence-weight must be in [0, 10], got {}", args.valence_weight);
-    }
+    crate::simplify::check_valence_weight(args.valence_weight)?;
     let loaded = load_quads(&args.input, &repairs, ctx)?;
     let opts = BakeOptions {
         base_quads: args.base_quads,

@@ -72,6 +72,14 @@ pub struct Args {
     pub ascii: bool,
 }
 
+/// The range of `--valence-weight` (`simplify` and `bake`), checked before any file is read.
+pub fn check_valence_weight(w: f64) -> anyhow::Result<()> {
+    if !(0.0..=10.0).contains(&w) {
+        bail!("--valence-weight must be in [0, 10], got {w}");
+    }
+    Ok(())
+}
+
 /// Runs the command.
 pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     check_output(&args.input, &args.output)?;
@@ -80,9 +88,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
             bail!("--ratio must be in (0, 1], got {r}");
         }
     }
-    if !(0.0..=10.0).contains(&args.valence_weight) {
-        bail!("--valence-weight must be in [0, 10], got {}", args.valence_weight);
-    }
+    check_valence_weight(args.valence_weight)?;
     if !(0.0..=180.0).contains(&args.border_corner_angle) {
         bail!("--border-corner-angle must be in [0, 180] degrees, got {}", args.border_corner_angle);
     }
