@@ -166,13 +166,16 @@ fn main() {
         };
         let (m0, reference) = match v.mesh {
             ValidMesh::Quad(q) => (q, None),
-            ValidMesh::Tri(t) => match quadlod::quadrangulate::quadrangulate(&t, &Default::default(), None) {
-                Ok(q) => (q.mesh, Some(t)),
-                Err(e) => {
-                    println!("| {name} | skipped: {e} |");
-                    continue;
+            // (as the command line converts: the quads of a mixed input stay)
+            ValidMesh::Tri(t) => {
+                match quadlod::quadrangulate::quadrangulate_polygons(&t, &v.face_origin, &Default::default(), None) {
+                    Ok(q) => (q.mesh, Some(t)),
+                    Err(e) => {
+                        println!("| {name} | skipped: {e} |");
+                        continue;
+                    }
                 }
-            },
+            }
         };
         let glb = glb(&m0);
         if let Err(e) = gltf::Gltf::from_slice(&glb) {

@@ -19,10 +19,15 @@ fn main() {
         .unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/data/meshes/bunny.obj").into());
     let quads: usize = args.get(1).and_then(|x| x.parse().ok()).unwrap_or(3000);
     let poly = quadlod::io::read_mesh(&path).expect("read");
-    let (m0, reference) = match quadlod::validate(&poly, &Default::default()).expect("validate").mesh {
-        ValidMesh::Tri(t) => {
-            (quadlod::quadrangulate::quadrangulate(&t, &Default::default(), None).expect("quadrangulate").mesh, Some(t))
-        }
+    let v = quadlod::validate(&poly, &Default::default()).expect("validate");
+    let (m0, reference) = match v.mesh {
+        // (as the command line converts: the quads of a mixed input stay)
+        ValidMesh::Tri(t) => (
+            quadlod::quadrangulate::quadrangulate_polygons(&t, &v.face_origin, &Default::default(), None)
+                .expect("quadrangulate")
+                .mesh,
+            Some(t),
+        ),
         ValidMesh::Quad(q) => (q, None),
     };
     let (t, c) = (std::time::Instant::now(), cpu_ns());

@@ -7,8 +7,10 @@ pub mod shapes;
 
 use glam::DVec3;
 use proptest::prelude::*;
-use quadlod::quadrangulate::{quadrangulate, Options, Quadrangulation, VertexOrigin};
-use quadlod::TriMesh;
+use quadlod::quadrangulate::{
+    quadrangulate, quadrangulate_polygons, Options, QuadrangulateError, Quadrangulation, VertexOrigin,
+};
+use quadlod::{PolyMesh, RepairOptions, TriMesh, ValidMesh};
 use shapes::Rng;
 use std::collections::HashSet;
 use std::path::Path;
@@ -21,7 +23,17 @@ fn option_sets() -> [Options; 3] {
 
 /// Converts `tri` and checks every claim of the issue; returns the result.
 fn check(name: &str, tri: &TriMesh, opt: &Options) -> Quadrangulation {
-    let q = quadrangulate(tri, opt, None).unwrap_or_else(|e| panic!("{name} ({opt:?}): {e}"));
+    check_polygons(name, tri, &[], opt)
+}
+
+/// [`check`] of [`quadrangulate_polygons`] with `polygon` (empty: [`quadrangulate`]).
+fn check_polygons(name: &str, tri: &TriMesh, polygon: &[u32], opt: &Options) -> Quadrangulation {
+    let q = if polygon.is_empty() {
+        quadrangulate(tri, opt, None)
+    } else {
+        quadrangulate_polygons(tri, polygon, opt, None)
+    }
+    .unwrap_or_else(|e| panic!("{name} ({opt:?}): {e}"));
     let m = &q.mesh;
     let ctx = format!("{name} (budget {})", opt.augment_budget);
     m.check_invariants().unwrap_or_else(|e| panic!("{ctx}: {e}"));
@@ -221,6 +233,147 @@ fn pillow_is_a_clear_error() {
     assert_eq!(check_all("tetrahedron", &tet), 3);
 }
 
+/// A `w` x `h` grid of 60-degree rhombi (a triangular lattice: vertex `(i, j)`, numbered
+/// `j * (w + 1) + i`, is at `(i + j / 2, j sqrt 3 / 2)`); cell `(i, j)` is
+/// `[v(i,j), v(i+1,j), v(i+1,j+1), v(i,j+1)]`. Each cell splits into two equilateral
+/// triangles, and every two neighbouring triangles make an equally square rhombus: squareness
+/// alone cannot tell the cells from the pairs across them. The vertices are jittered by up to
+/// 0.05 (so that ties do not fall to the half-edge order, which favours the cells).
+fn grid_points(w: u32, h: u32) -> Vec<DVec3> {
+    let s = 3f64.sqrt() / 2.0;
+    let mut rng = Rng::new(u64::from(w * 1000 + h));
+    let mut jitter = move || 0.1 * (rng.unit() - 0.5);
+    let mut p = Vec::new();
+    for j in 0..=h {
+        for i in 0..=w {
+            p.push(DVec3::new(i as f64 + 0.5 * j as f64 + jitter(), s * j as f64 + jitter(), jitter()));
+        }
+    }
+    p
+}
+
+fn cell(w: u32, i: u32, j: u32) -> [u32; 4] {
+    let v = |i: u32, j: u32| j * (w + 1) + i;
+    [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
+}
+
+/// Validates `faces` (mixed arity: triangulated, with each triangle's polygon) and converts
+/// it with the polygons; returns the result and how many of the input quads it kept.
+fn convert_mixed(name: &str, p: Vec<DVec3>, faces: &[Vec<u32>], opt: &Options) -> (Quadrangulation, usize) {
+    let v = quadlod::validate(&PolyMesh::from_faces(p, faces), &RepairOptions::default()).unwrap();
+    let ValidMesh::Tri(t) = &v.mesh else { panic!("{name}: not triangulated") };
+    let q = check_polygons(name, t, &v.face_origin, opt);
+    // (input faces in output numbering)
+    let want: HashSet<[u32; 4]> = faces
+        .iter()
+        .filter(|f| f.len() == 4)
+        .map(|f| sorted([0, 1, 2, 3].map(|i| v.vertex_map[f[i] as usize])))
+        .collect();
+    let kept = q.mesh.faces().filter(|&f| want.contains(&sorted(f))).count();
+    (q, kept)
+}
+
+#[test]
+fn triangulated_quads_pair_back_into_themselves() {
+    // every quad of a grid split in two (the pure-quad case of `--triangulate-quads`, but
+    // with the polygons known): the pairing gives exactly the input back, whereas squareness
+    // alone re-pairs the bent grid's squares across their edges as well
+    let (w, h) = (12, 9);
+    let faces: Vec<Vec<u32>> = (0..h).flat_map(|j| (0..w).map(move |i| cell(w, i, j).to_vec())).collect();
+    let mut opts = RepairOptions::default();
+    opts.triangulate_quads = true;
+    let v = quadlod::validate(&PolyMesh::from_faces(grid_points(w, h), &faces), &opts).unwrap();
+    let ValidMesh::Tri(t) = &v.mesh else { panic!("not triangulated") };
+    for opt in option_sets() {
+        let q = check_polygons("grid", t, &v.face_origin, &opt);
+        let mut got: Vec<[u32; 4]> = q.mesh.faces().collect();
+        let mut want: Vec<[u32; 4]> = faces.iter().map(|f| [f[0], f[1], f[2], f[3]]).collect();
+        let canon = |q: &mut [u32; 4]| {
+            let i = (0..4).min_by_key(|&i| q[i]).unwrap_or(0);
+            q.rotate_left(i);
+        };
+        got.iter_mut().for_each(canon);
+        want.iter_mut().for_each(canon);
+        got.sort_unstable();
+        want.sort_unstable();
+        assert_eq!(got, want, "budget {}: not the input quads, in their orientation", opt.augment_budget);
+    }
+}
+
+#[test]
+fn mixed_input_keeps_its_quads() {
+    let (w, h) = (10, 8);
+    let mut p = grid_points(w, h);
+    // (1) cell (4, 3) fanned into four triangles around its centre: the other 79 quads stay
+    let c = cell(w, 4, 3);
+    let centre = p.len() as u32;
+    p.push(c.iter().map(|&x| p[x as usize]).sum::<DVec3>() / 4.0);
+    let mut faces: Vec<Vec<u32>> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .filter(|&ij| ij != (4, 3))
+        .map(|(i, j)| cell(w, i, j).to_vec())
+        .collect();
+    faces.extend((0..4).map(|k| vec![c[k], c[(k + 1) % 4], centre]));
+    for opt in option_sets() {
+        let (q, kept) = convert_mixed("fan", p.clone(), &faces, &opt);
+        assert_eq!(q.mesh.quad_count(), 81);
+        assert_eq!(kept, 79, "budget {}: the fan's neighbours were re-paired", opt.augment_budget);
+    }
+    // (2) lone triangles (cell (1, 1) cut on a diagonal as two separate faces, cell (8, 6)
+    // replaced by one of its halves: an odd component, one border split): with the polygons
+    // every input quad stays
+    let mut faces: Vec<Vec<u32>> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .filter(|&ij| ij != (1, 1) && ij != (8, 6))
+        .map(|(i, j)| cell(w, i, j).to_vec())
+        .collect();
+    let (a, b) = (cell(w, 1, 1), cell(w, 8, 6));
+    faces.push(vec![a[0], a[1], a[2]]);
+    faces.push(vec![a[0], a[2], a[3]]);
+    faces.push(vec![b[0], b[1], b[2]]);
+    let ValidMesh::Tri(t) =
+        quadlod::validate(&PolyMesh::from_faces(grid_points(w, h), &faces), &RepairOptions::default()).unwrap().mesh
+    else {
+        panic!("not triangulated")
+    };
+    let input: HashSet<[u32; 4]> =
+        faces.iter().filter(|f| f.len() == 4).map(|f| sorted([f[0], f[1], f[2], f[3]])).collect();
+    assert_eq!(input.len(), 78);
+    let mut fewer = 0;
+    for opt in option_sets() {
+        let (_, kept) = convert_mixed("lone triangles", grid_points(w, h), &faces, &opt);
+        assert_eq!(kept, 78, "budget {}: input quads re-paired", opt.augment_budget);
+        // (squareness alone pairs the jittered rhombi across the cells)
+        let plain = check("lone triangles, no polygons", &t, &opt);
+        fewer += usize::from(plain.mesh.faces().filter(|&f| input.contains(&sorted(f))).count() < 60);
+    }
+    assert!(fewer > 0, "squareness alone kept the cells too: the test shows nothing");
+}
+
+fn sorted(mut k: [u32; 4]) -> [u32; 4] {
+    k.sort_unstable();
+    k
+}
+
+#[test]
+fn polygons_of_single_triangles_change_nothing() {
+    // a pure triangle mesh (every triangle its own polygon) converts exactly as without them
+    let mut rng = Rng::new(5);
+    for tri in [shapes::flipped(&shapes::icosphere(3), 200, 0.02, &mut rng), shapes::thin_grid(9, 7, 3.0)] {
+        let own: Vec<u32> = (0..tri.triangle_count() as u32).collect();
+        for opt in option_sets() {
+            let a = quadrangulate(&tri, &opt, None).unwrap();
+            let b = quadrangulate_polygons(&tri, &own, &opt, None).unwrap();
+            assert_eq!(a.mesh, b.mesh);
+            assert_eq!(a.report, b.report);
+        }
+    }
+    let tri = shapes::icosphere(1);
+    let e = quadrangulate_polygons(&tri, &[0, 1], &Options::default(), None).unwrap_err();
+    assert_eq!(e, QuadrangulateError::PolygonCount { entries: 2, triangles: 80 });
+    assert_eq!(e.to_string(), "2 polygon entries for 80 triangles (one per triangle needed)");
+}
+
 #[test]
 fn output_is_deterministic() {
     let mut rng = Rng::new(11);
@@ -340,6 +493,46 @@ fn cli_converts_reports_and_refuses() {
     let (code, stdout, _) = quadlod(&[&s("quadrangulate"), &s("--help")]);
     assert_eq!(code, 0);
     assert!(stdout.contains("--augment-budget") && stdout.contains("Sec. 6"), "{stdout}");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn cli_keeps_the_quads_of_a_mixed_input() {
+    let dir = std::env::temp_dir().join(format!("quadlod-quadrangulate-mixed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let os = |p: &Path| p.as_os_str().to_owned();
+    let s = |t: &str| std::ffi::OsString::from(t);
+    // the rhombus grid of `mixed_input_keeps_its_quads` with one cell fanned
+    let (w, h) = (10, 8);
+    let mut p = grid_points(w, h);
+    let c = cell(w, 4, 3);
+    let centre = p.len() as u32;
+    p.push(c.iter().map(|&x| p[x as usize]).sum::<DVec3>() / 4.0);
+    let mut faces: Vec<Vec<u32>> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .filter(|&ij| ij != (4, 3))
+        .map(|(i, j)| cell(w, i, j).to_vec())
+        .collect();
+    faces.extend((0..4).map(|k| vec![c[k], c[(k + 1) % 4], centre]));
+    let input = dir.join("mixed.obj");
+    quadlod::io::write_mesh(&input, &PolyMesh::from_faces(p, &faces), &Default::default()).unwrap();
+    let out = dir.join("mixed_quads.obj");
+    let (code, _, stderr) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&out)]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("kept 79 of its 79 quads as they were"), "{stderr}");
+    let back = out_mesh(&out);
+    let got: HashSet<[u32; 4]> = back.faces().map(|f| sorted([f[0], f[1], f[2], f[3]])).collect();
+    assert_eq!(got.len(), 81);
+    assert!(faces.iter().filter(|f| f.len() == 4).all(|f| got.contains(&sorted([f[0], f[1], f[2], f[3]]))));
+    // `simplify` converts the same way; asked to pair everything again, nothing is promised
+    let (code, _, stderr) =
+        quadlod(&[&s("simplify"), &os(&input), &s("--quads"), &s("40"), &s("-o"), &os(&dir.join("s.obj"))]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("kept 79 of its 79 quads"), "{stderr}");
+    let (code, _, stderr) =
+        quadlod(&[&s("quadrangulate"), &os(&input), &os(&out), &s("--triangulate-quads"), &s("-q")]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("kept"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
 

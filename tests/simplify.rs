@@ -240,6 +240,22 @@ fn bunny_at_3k_is_four_fifths_regular() {
     assert!(h.min > 0.6 && h.max < 2.45 && h.std < 0.11, "{h:?}");
 }
 
+/// Spot's control cage (a mixed mesh, converted with its quads kept) down to 62 and 26
+/// quads, checked after every operation: among them that no edge has come to length 0.
+/// A vertex sliding along a crease used to stop exactly on the crease's corner, where
+/// another vertex is pinned, and a later collapse joined the two (homeometry min 0).
+#[test]
+fn lines_keep_their_vertices_off_the_corners() {
+    let Some((_, tri, m0)) = common::shared_tri_quads("spot_control.obj") else { return };
+    for n in [62, 26] {
+        let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
+        s.check_every_step(true);
+        s.run(Target::Quads(n), &mut quadlod::oplog::NullSink, None);
+        let h = quadlod::metrics::mesh_stats(&s.mesh().to_poly()).unwrap().homeometry.all.unwrap();
+        assert!(h.min > 0.2, "{n} quads: {h:?}");
+    }
+}
+
 #[test]
 fn smoothing_options_out_of_range_are_errors() {
     let m0 = common::grid(6, 6);

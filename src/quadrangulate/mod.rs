@@ -29,6 +29,9 @@
 //!    greedy pass alone (`augment_budget: 0`); augmenting paths leave the crawl far less to
 //!    do (on the bunny 134 triangles instead of 1,876) and improve the isotropic meshes
 //!    most (moai 74.1 → 80.5% regular, homeometry std 0.226 → 0.198).
+//!    [`quadrangulate_polygons`] also takes the polygon each triangle was cut from and pairs
+//!    two triangles of one polygon first: a mixed (quad-dominant) mesh keeps its quads
+//!    (Spot's control cage: 153 of its 160, against 135 by squareness alone).
 //! 2. **Crawling** (`crawl.rs`): every triangle still unpaired walks toward the nearest
 //!    other one by re-splitting the pentagon it forms with a quad next to it (the split that
 //!    gets closest, ties by squareness), then the two merge. This is the paper's step 2;
@@ -228,6 +231,14 @@ pub enum QuadrangulateError {
         /// Triangles needed.
         triangles: usize,
     },
+    /// [`quadrangulate_polygons`] was given a polygon list of the wrong length.
+    #[error("{entries} polygon entries for {triangles} triangles (one per triangle needed)")]
+    PolygonCount {
+        /// Entries given.
+        entries: usize,
+        /// Triangles of the mesh.
+        triangles: usize,
+    },
     /// The output failed the quad mesh check (a bug in this module).
     #[error("internal error: the output is not a valid quad mesh: {0}")]
     Internal(#[source] MeshError),
@@ -247,13 +258,64 @@ pub fn quadrangulate(
     options: &Options,
     progress: Option<&mut dyn FnMut(Progress)>,
 ) -> Result<Quadrangulation, QuadrangulateError> {
-    run(mesh, options, crawl::ESCAPE_LIMIT, progress)
+    run(mesh, &[], options, crawl::ESCAPE_LIMIT, progress)
 }
 
-/// [`quadrangulate`] with a given limit on the crawl's escape moves (tests use 0 to reach
-/// the fallbacks).
+/// [`quadrangulate`] for triangles cut from polygons: `polygon[t]` is the input polygon
+/// triangle `t` was cut from (such as [`Validated::face_origin`](crate::Validated::face_origin)),
+/// or [`INVALID`](crate::mesh::INVALID) for none.
+///
+/// Two triangles of one polygon are paired first, so the quads of a quad-dominant mesh come
+/// back as themselves. Only around the triangles and the larger polygons are some of them
+/// paired differently: where the augmenting paths and the crawl need them to pair every
+/// triangle (a lone triangle among quads must borrow a quad's triangle). The guarantees of
+/// [`quadrangulate`] hold as they are; with every triangle its own polygon (a pure triangle
+/// mesh) the result is exactly that of [`quadrangulate`].
+///
+/// # Errors
+/// As [`quadrangulate`], and [`QuadrangulateError::PolygonCount`] if `polygon` does not
+/// have one entry per triangle.
+///
+/// # Example
+/// ```
+/// use quadlod::{validate, PolyMesh, RepairOptions, ValidMesh};
+/// use quadlod::quadrangulate::{quadrangulate_polygons, Options};
+/// use glam::DVec3;
+/// // a strip of four squares, the last one given as two triangles: mixed arity, so validation
+/// // triangulates the other three
+/// let p: Vec<DVec3> = (0..5).flat_map(|i| [DVec3::new(i as f64, 0.0, 0.0), DVec3::new(i as f64, 1.0, 0.0)]).collect();
+/// let squares = [[0, 2, 3, 1], [2, 4, 5, 3], [4, 6, 7, 5]];
+/// let mut f: Vec<Vec<u32>> = squares.iter().map(|q| q.to_vec()).collect();
+/// f.extend([vec![6, 8, 9], vec![6, 9, 7]]);
+/// let v = validate(&PolyMesh::from_faces(p, &f), &RepairOptions::default())?;
+/// let ValidMesh::Tri(t) = &v.mesh else { unreachable!() };
+/// let q = quadrangulate_polygons(t, &v.face_origin, &Options::default(), None)?;
+/// assert_eq!(q.mesh.quad_count(), 4);
+/// // the three squares come back as they were (the two triangles make the fourth)
+/// let faces: Vec<[u32; 4]> = q.mesh.faces().collect();
+/// for s in squares {
+///     assert!(faces.iter().any(|f| (0..4).any(|k| (0..4).all(|i| f[(i + k) % 4] == s[i]))));
+/// }
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn quadrangulate_polygons(
+    mesh: &TriMesh,
+    polygon: &[u32],
+    options: &Options,
+    progress: Option<&mut dyn FnMut(Progress)>,
+) -> Result<Quadrangulation, QuadrangulateError> {
+    if polygon.len() != mesh.triangle_count() {
+        return Err(QuadrangulateError::PolygonCount { entries: polygon.len(), triangles: mesh.triangle_count() });
+    }
+    run(mesh, polygon, options, crawl::ESCAPE_LIMIT, progress)
+}
+
+/// [`quadrangulate`] (with polygons, see [`quadrangulate_polygons`]; `polygon` empty for
+/// none) with a given limit on the crawl's escape moves (tests use 0 to reach the
+/// fallbacks).
 fn run(
     mesh: &TriMesh,
+    polygon: &[u32],
     options: &Options,
     escape_limit: usize,
     mut progress: Option<&mut dyn FnMut(Progress)>,
@@ -267,6 +329,11 @@ fn run(
     let mut comps = tris.components();
     let splits = tris.split_odd_components(&mut comps)?;
     let comp_of = comps.of;
+    // (the border splits' new triangles are cut from no polygon)
+    let mut polygon = polygon.to_vec();
+    if !polygon.is_empty() {
+        polygon.resize(tris.count(), crate::mesh::INVALID);
+    }
     let mut rep = Report {
         triangles_in: mesh.triangle_count(),
         components: comps.closed.len(),
@@ -277,7 +344,7 @@ fn run(
     let mut redo = false;
     let (mx, _) = loop {
         report(Stage::Pairing, 0, 1);
-        let (mut m, greedy_pairs, nb) = pairing::greedy(&tris);
+        let (mut m, greedy_pairs, nb) = pairing::greedy(&tris, &polygon);
         report(Stage::Pairing, 1, 1);
         let unlimited = redo;
         let budget = options.augment_budget;
@@ -423,11 +490,11 @@ mod tests {
     #[test]
     fn without_escapes_the_redo_or_the_error_is_reached() {
         // the second torus is finished by the redo's maximum matching
-        let q = run(&blocked_open_torus(1), &Options { augment_budget: 0 }, 0, None).unwrap();
+        let q = run(&blocked_open_torus(1), &[], &Options { augment_budget: 0 }, 0, None).unwrap();
         assert!(q.report.redone);
         assert_eq!(q.mesh.quad_count(), 8);
         // the first one is not: its maximum matching leaves two triangles the crawl cannot join
-        let e = run(&blocked_open_torus(0), &Options { augment_budget: 0 }, 0, None).unwrap_err();
+        let e = run(&blocked_open_torus(0), &[], &Options { augment_budget: 0 }, 0, None).unwrap_err();
         assert_eq!(e, QuadrangulateError::Stuck { component: 0, triangles_left: 2 });
         assert!(e.to_string().contains("could not pair 2 triangles"), "{e}");
     }

@@ -37,9 +37,18 @@ pub(crate) struct Matching {
 
 /// Greedy matching by squareness (pass 1). Returns the matching, the number of pairs, and
 /// each triangle's possible partners (see [`partners`]).
-pub(crate) fn greedy(tris: &Tris) -> (Matching, usize, Vec<[u32; 3]>) {
+///
+/// `polygon` is empty, or gives each triangle the input polygon it was cut from
+/// ([`INVALID`]: none). Then the pairs of two triangles of one polygon come first (by
+/// squareness among themselves), so a quad that was triangulated is paired back into itself
+/// unless it is the only way to pair the triangles around it. Empty: the order is exactly
+/// that of squareness alone.
+pub(crate) fn greedy(tris: &Tris, polygon: &[u32]) -> (Matching, usize, Vec<[u32; 3]>) {
     let n = tris.count();
     let nb = partners(tris);
+    // (two classes of buckets with polygons: same-polygon pairs, then the others)
+    let grouped = !polygon.is_empty();
+    let classes = 1 + usize::from(grouped);
     // (bucket, half-edge) for every pairable edge once (h < twin)
     let mut keyed: Vec<(u16, u32)> = Vec::with_capacity(tris.corner.len() / 2);
     for (t, ts) in nb.iter().enumerate() {
@@ -56,14 +65,20 @@ pub(crate) fn greedy(tris: &Tris) -> (Matching, usize, Vec<[u32; 3]>) {
             let d = tris.apex(o as u32);
             let s = squareness(&[b, apex, a, d].map(|v| tris.pos[v as usize]));
             let k = ((s / WORST) * (SCORE_BUCKETS - 1) as f64).round() as usize;
-            keyed.push((k.min(SCORE_BUCKETS - 1) as u16, h as u32));
+            let same = grouped && {
+                let g = polygon.get(t).copied().unwrap_or(INVALID);
+                g != INVALID && polygon.get(u as usize) == Some(&g)
+            };
+            let class = if grouped && !same { SCORE_BUCKETS } else { 0 };
+            keyed.push(((k.min(SCORE_BUCKETS - 1) + class) as u16, h as u32));
         }
     }
-    let mut start = vec![0u32; SCORE_BUCKETS + 1];
+    let buckets = classes * SCORE_BUCKETS;
+    let mut start = vec![0u32; buckets + 1];
     for &(b, _) in &keyed {
         start[b as usize + 1] += 1;
     }
-    for i in 0..SCORE_BUCKETS {
+    for i in 0..buckets {
         start[i + 1] += start[i];
     }
     let mut order = vec![0u32; keyed.len()];
@@ -398,7 +413,7 @@ mod tests {
     fn augmenting_completes_a_strip() {
         for n in [2u32, 4, 6, 10, 20, 50] {
             let tris = strip_tris(n);
-            let (mut m, _, nb) = greedy(&tris);
+            let (mut m, _, nb) = greedy(&tris, &[]);
             check_matching(&tris, &m);
             augment(&nb, &mut m, |_| usize::MAX, |_, _| {});
             check_matching(&tris, &m);
@@ -515,7 +530,7 @@ mod tests {
             let best = brute_force_max(&nb);
             for start in [0, 1] {
                 // from the greedy matching, and from the empty one
-                let mut m = if start == 0 { greedy(&tris).0 } else { Matching { mate: vec![INVALID; nb.len()] } };
+                let mut m = if start == 0 { greedy(&tris, &[]).0 } else { Matching { mate: vec![INVALID; nb.len()] } };
                 let st = augment(&nb, &mut m, |_| usize::MAX, |_, _| {});
                 assert_eq!(st.broken, 0, "seed {seed}");
                 check_matching(&tris, &m);
@@ -658,7 +673,7 @@ mod tests {
             let nb = partners(&tris);
             let best = reference_max(&nb);
             for start in [0, 1] {
-                let mut mt = if start == 0 { greedy(&tris).0 } else { Matching { mate: vec![INVALID; nb.len()] } };
+                let mut mt = if start == 0 { greedy(&tris, &[]).0 } else { Matching { mate: vec![INVALID; nb.len()] } };
                 let st = augment(&nb, &mut mt, |_| usize::MAX, |_, _| {});
                 assert_eq!(st.broken, 0, "seed {seed}");
                 check_matching(&tris, &mt);

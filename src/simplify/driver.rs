@@ -212,6 +212,15 @@ impl Simplifier {
             if let Err(e) = self.m.check_with(ok) {
                 panic!("after {what}: {e}");
             }
+            // (and geometrically: no two corners of a quad, edge or diagonal, at one point)
+            for f in (0..self.m.face_slots() as u32).filter(|&f| self.m.face_alive(f)) {
+                let c = [0, 1, 2, 3].map(|k| self.m.hv[(4 * f + k) as usize]);
+                for (i, j) in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)] {
+                    if self.m.pos[c[i] as usize] == self.m.pos[c[j] as usize] {
+                        panic!("after {what}: corners {} and {} of face {f} are at one point", c[i], c[j]);
+                    }
+                }
+            }
         }
     }
 

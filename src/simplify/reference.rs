@@ -47,6 +47,8 @@ pub(crate) struct Curves {
     /// Corners released because another corner is too near (see
     /// [`Curves::release_clusters`]).
     released: Vec<bool>,
+    /// The corner at each end of each segment (`INVALID`: none).
+    end_corner: Vec<[u32; 2]>,
     bvh: Option<TriangleBvh>,
     /// Index over the attracting segments only, and their segment ids.
     attract_bvh: Option<(TriangleBvh, Vec<u32>)>,
@@ -119,6 +121,10 @@ impl Curves {
             c.corner_why.push(run.iter().map(|&(_, l, sh)| (l, sh)).collect());
         }
         c.released = vec![false; c.corners.len()];
+        let mut at: Vec<([u64; 3], u32)> = c.corners.iter().enumerate().map(|(i, &p)| (key(p), i as u32)).collect();
+        at.sort_unstable();
+        let corner_at = |p: DVec3| at.binary_search_by(|e| e.0.cmp(&key(p))).map_or(INVALID, |i| at[i].1);
+        c.end_corner = c.seg.iter().map(|s| s.map(corner_at)).collect();
         c.seg_lambda = vec![[1.0; 2]; c.seg.len()];
         if !c.seg.is_empty() {
             let pos: Vec<DVec3> = c.seg.iter().flat_map(|s| [s[0], s[1]]).collect();
@@ -170,6 +176,27 @@ impl Curves {
         !self.released[c]
             && (why.iter().any(|&(l, sh)| !sh && self.live(l))
                 || why.iter().filter(|&&(l, sh)| sh && self.live(l)).count() >= 2)
+    }
+
+    /// True if a vertex on segment `s` moving from `old` to `q` comes nearer than `min` to
+    /// a live corner at an end of `s` or of the segments next to it (nearer than it was).
+    /// A corner holds a pinned vertex, which need not be a neighbour of the moving one: a
+    /// vertex sliding along its line would otherwise stop exactly on the corner, where the
+    /// projection onto the line ends, and once they are joined their edge has length 0
+    /// (spot's control cage at 62 quads).
+    pub fn squeezes_corner(&self, s: u32, old: DVec3, q: DVec3, min: f64) -> bool {
+        let near = |t: u32| {
+            t != INVALID
+                && self.end_corner[t as usize].iter().any(|&c| {
+                    c != INVALID && self.corner_alive(c as usize) && {
+                        let p = self.corners[c as usize];
+                        let d = p.distance(q);
+                        d < min && d < p.distance(old)
+                    }
+                })
+        };
+        let [a, b] = self.link[s as usize];
+        near(s) || near(a) || near(b)
     }
 
     /// Releases the corners of feature lines that lie within `min_dist` of another live

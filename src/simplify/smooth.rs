@@ -267,8 +267,14 @@ impl Simplifier {
     }
 
     /// True if moving `v` from `old` to `q` brings it closer to a neighbour (edge or
-    /// diagonal) that is then nearer than `min`.
+    /// diagonal) that is then nearer than `min`, or, for a vertex on a line, to a corner of
+    /// the line (see [`Curves::squeezes_corner`](super::reference::Curves::squeezes_corner)).
     fn squeezes_within(&self, v: u32, old: DVec3, q: DVec3, min: f64) -> bool {
+        if let Constraint::Curve(s) = self.cons[v as usize] {
+            if self.curves.squeezes_corner(s, old, q, min) {
+                return true;
+            }
+        }
         self.m.outgoing(v).any(|h| {
             // the two edge neighbours in this face, and the diagonal one (a curve vertex can
             // slide onto the corner across its face: beetle at 149 quads, a diagonal of 0)

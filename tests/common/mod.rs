@@ -162,7 +162,8 @@ pub fn shared_meshes() -> Option<std::path::PathBuf> {
 }
 
 /// A shared triangle mesh (mixed polygons are triangulated by validation) as read, as
-/// validated triangles, and as the quads of the tri-to-quad conversion; `None`, after
+/// validated triangles, and as the quads of the tri-to-quad conversion (with the input's
+/// polygons, as the command line converts it: quads of a mixed input stay); `None`, after
 /// printing that the test is skipped, when `../shared/data/meshes` does not hold it.
 pub fn shared_tri_quads(name: &str) -> Option<(quadlod::PolyMesh, quadlod::TriMesh, QuadMesh)> {
     let Some(path) = shared_mesh(name) else {
@@ -172,7 +173,8 @@ pub fn shared_tri_quads(name: &str) -> Option<(quadlod::PolyMesh, quadlod::TriMe
     let poly = quadlod::io::read_mesh(&path).unwrap();
     let v = quadlod::validate(&poly, &quadlod::RepairOptions::default()).unwrap();
     let quadlod::ValidMesh::Tri(tri) = v.mesh else { panic!("{name} is not a triangle mesh") };
-    let quads = quadlod::quadrangulate::quadrangulate(&tri, &Default::default(), None).unwrap().mesh;
+    let quads =
+        quadlod::quadrangulate::quadrangulate_polygons(&tri, &v.face_origin, &Default::default(), None).unwrap().mesh;
     Some((poly, tri, quads))
 }
 

@@ -1,6 +1,7 @@
 //! Loading a mesh for any command: read, validate with the chosen repairs, and tell the user
 //! what was repaired.
 
+use crate::output::thousands;
 use anyhow::Context;
 use quadlod::{io, validate, RepairOptions, Validated};
 use std::path::Path;
@@ -15,6 +16,77 @@ use std::path::Path;
 pub fn load_mesh(path: &Path, repairs: &RepairOptions) -> anyhow::Result<Validated> {
     let poly = io::read_mesh(path)?;
     checked(path, &poly, repairs)
+}
+
+/// [`load_mesh`], also returning the mesh as read.
+///
+/// # Errors
+/// As [`load_mesh`].
+pub fn load_mesh_and_input(path: &Path, repairs: &RepairOptions) -> anyhow::Result<(quadlod::PolyMesh, Validated)> {
+    let poly = io::read_mesh(path)?;
+    let checked = checked(path, &poly, repairs)?;
+    Ok((poly, checked))
+}
+
+/// The polygons a checked triangle mesh was cut from: the mesh as read, and the
+/// [`Validated::face_origin`] and [`Validated::vertex_map`] of its validation.
+pub struct Polygons<'a> {
+    /// The mesh as read.
+    pub input: &'a quadlod::PolyMesh,
+    /// For each triangle, its input face.
+    pub face_origin: &'a [u32],
+    /// For each input vertex, its checked vertex.
+    pub vertex_map: &'a [u32],
+}
+
+/// The tri-to-quad conversion of a checked triangle mesh `tri` read from `path`. With its
+/// `polygons`, triangles cut from one input polygon pair first, so the quads of a mixed
+/// (quad-dominant) input come back as themselves, and a line tells how many were kept;
+/// without (`--triangulate-quads`: the user asked for quads to be paired again), squareness
+/// alone decides.
+///
+/// # Errors
+/// A failed conversion, naming the file.
+pub fn convert_to_quads(
+    path: &Path,
+    tri: &quadlod::TriMesh,
+    polygons: Option<Polygons<'_>>,
+    options: &quadlod::quadrangulate::Options,
+    progress: Option<&mut dyn FnMut(quadlod::quadrangulate::Progress)>,
+) -> anyhow::Result<quadlod::quadrangulate::Quadrangulation> {
+    use quadlod::quadrangulate::{quadrangulate, quadrangulate_polygons};
+    let q = match &polygons {
+        None => quadrangulate(tri, options, progress),
+        Some(p) => quadrangulate_polygons(tri, p.face_origin, options, progress),
+    }
+    .with_context(|| format!("{}: tri-to-quad conversion failed", path.display()))?;
+    if let Some(p) = polygons {
+        let (kept, of) = kept_quads(p.input, p.vertex_map, &q.mesh);
+        if of > 0 {
+            eprintln!("{}: kept {} of its {} quads as they were", path.display(), thousands(kept), thousands(of));
+        }
+    }
+    Ok(q)
+}
+
+/// How many of `input`'s quads (in its numbering; `vertex_map` gives each input vertex's id
+/// in `out`) are faces of `out`, and how many quads `input` has.
+fn kept_quads(input: &quadlod::PolyMesh, vertex_map: &[u32], out: &quadlod::QuadMesh) -> (usize, usize) {
+    let key = |q: [u32; 4]| {
+        let mut k = q;
+        k.sort_unstable();
+        k
+    };
+    let mut want: Vec<[u32; 4]> = input
+        .faces()
+        .filter(|f| f.len() == 4)
+        .map(|f| key([0, 1, 2, 3].map(|i| vertex_map.get(f[i] as usize).copied().unwrap_or(quadlod::mesh::INVALID))))
+        .collect();
+    let of = want.len();
+    want.sort_unstable();
+    let kept =
+        out.corners().chunks_exact(4).filter(|c| want.binary_search(&key([c[0], c[1], c[2], c[3]])).is_ok()).count();
+    (kept, of)
 }
 
 /// Validates `poly` (read from `path`) and reports its repairs (see [`load_mesh`]).
@@ -62,9 +134,8 @@ pub struct LoadedQuads {
 /// As [`load_mesh`], or a failed conversion.
 pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::Ctx) -> anyhow::Result<LoadedQuads> {
     let input = io::read_mesh(path)?;
-    let checked = checked(path, &input, repairs)?;
-    let vertex_map = checked.vertex_map.clone();
-    match checked.mesh {
+    let Validated { mesh, vertex_map, face_origin, .. } = checked(path, &input, repairs)?;
+    match mesh {
         quadlod::ValidMesh::Quad(q) => Ok(LoadedQuads { quads: q, reference: None, input, vertex_map }),
         quadlod::ValidMesh::Tri(t) => {
             let bar = ctx.bar(t.triangle_count() as u64, "tri to quad");
@@ -72,8 +143,12 @@ pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::C
                 bar.set_length(p.total.max(1) as u64);
                 bar.set_position(p.done as u64);
             };
-            let q = quadlod::quadrangulate::quadrangulate(&t, &Default::default(), Some(&mut cb))
-                .with_context(|| format!("{}: tri-to-quad conversion failed", path.display()))?;
+            let polygons = (!repairs.triangulate_quads).then_some(Polygons {
+                input: &input,
+                face_origin: &face_origin,
+                vertex_map: &vertex_map,
+            });
+            let q = convert_to_quads(path, &t, polygons, &Default::default(), Some(&mut cb))?;
             bar.finish_and_clear();
             if !ctx.quiet {
                 eprintln!(

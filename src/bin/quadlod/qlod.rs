@@ -14,8 +14,9 @@ use std::time::Instant;
 /// Arguments of `quadlod bake`.
 #[derive(clap::Args, Debug)]
 pub struct BakeArgs {
-    /// Input mesh (.obj, .ply, .off, .gltf, .glb): quads, or triangles converted to quads
-    /// first (paper Sec. 6).
+    /// Input mesh (.obj, .ply, .off, .gltf, .glb): quads, or triangles (or mixed polygons)
+    /// converted to quads first (paper Sec. 6), keeping a mixed input's quads where the
+    /// conversion allows.
     pub input: PathBuf,
     /// Output .qlod file (written atomically, never over the input).
     #[arg(short, long)]

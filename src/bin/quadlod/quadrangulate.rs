@@ -1,12 +1,12 @@
 //! `quadlod quadrangulate IN OUT`: the paper's tri-to-quad conversion (Sec. 6), n triangles
 //! to exactly n/2 quads on the same vertices.
 
-use crate::load::load_mesh;
+use crate::load::{convert_to_quads, load_mesh_and_input, Polygons};
 use crate::output::{check_output, thousands};
 use crate::progress::Ctx;
-use anyhow::{bail, Context};
+use anyhow::bail;
 use quadlod::io::{self, WriteOptions};
-use quadlod::quadrangulate::{quadrangulate, Options, Progress, Report, Stage};
+use quadlod::quadrangulate::{Options, Progress, Report, Stage};
 use quadlod::{RepairOptions, ValidMesh};
 use serde::Serialize;
 use std::path::PathBuf;
@@ -15,7 +15,9 @@ use std::time::Instant;
 /// Arguments of `quadlod quadrangulate`; the long help is on `Command::Quadrangulate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Input triangle mesh (.obj, .ply, .off, .gltf, .glb); polygons are triangulated first.
+    /// Input triangle mesh (.obj, .ply, .off, .gltf, .glb); polygons are triangulated first,
+    /// and the two triangles of an input quad pair first, so a mixed input keeps its quads
+    /// except where a triangle must borrow one (a line says how many were kept).
     pub input: PathBuf,
     /// Output quad mesh (.obj, .ply or .off; .glb stores it as triangles; written atomically,
     /// never over the input).
@@ -56,8 +58,8 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     check_output(&args.input, &args.output)?;
     let mut repairs = if args.no_repair { RepairOptions::none() } else { RepairOptions::default() };
     repairs.triangulate_quads = args.triangulate_quads;
-    let checked = load_mesh(&args.input, &repairs)?;
-    let tri = match checked.mesh {
+    let (input, checked) = load_mesh_and_input(&args.input, &repairs)?;
+    let tri = match &checked.mesh {
         ValidMesh::Tri(t) => t,
         ValidMesh::Quad(q) => bail!(
             "{} is already a pure quad mesh ({} quads): nothing to convert (use `quadlod convert` to change \
@@ -83,8 +85,12 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     };
     let t0 = Instant::now();
     let options = Options { augment_budget: args.augment_budget };
-    let q = quadrangulate(&tri, &options, Some(&mut on_progress))
-        .with_context(|| format!("{}: tri-to-quad conversion failed", args.input.display()))?;
+    let polygons = (!args.triangulate_quads).then_some(Polygons {
+        input: &input,
+        face_origin: &checked.face_origin,
+        vertex_map: &checked.vertex_map,
+    });
+    let q = convert_to_quads(&args.input, tri, polygons, &options, Some(&mut on_progress))?;
     let seconds = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let poly = q.mesh.to_poly();

@@ -16,7 +16,8 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Input mesh (.obj, .ply, .off, .gltf, .glb): a pure quad mesh, or a triangle mesh (or
-    /// mixed polygons, triangulated) that is converted to quads first (paper Sec. 6).
+    /// mixed polygons, triangulated) that is converted to quads first (paper Sec. 6); the
+    /// quads of a mixed input are kept as they are where the conversion allows.
     pub input: PathBuf,
     /// Output quad mesh (.obj, .ply or .off; .glb stores it as triangles; written atomically,
     /// never over the input).

@@ -61,6 +61,14 @@ pub(crate) fn check_rotate_edge(m: &WorkMesh, h: u32, spin: Spin) -> Result<Edge
     if m.adjacent(x, y) {
         return Err(Reject::WouldDuplicateEdge);
     }
+    // the corner pairs the new faces join for the first time: the new edge and two diagonals
+    let fresh = match spin {
+        Spin::Ccw => [(c, e), (e, d), (c, f)],
+        Spin::Cw => [(d, f), (f, c), (d, e)],
+    };
+    if fresh.iter().any(|&(u, w)| m.pos[u as usize] == m.pos[w as usize]) {
+        return Err(Reject::WouldJoinCoincident);
+    }
     for v in [a, b] {
         let min = if m.is_border_vertex(v) { 2 } else { 3 };
         if m.valence(v) <= min {
@@ -118,6 +126,33 @@ pub(crate) fn rotate_edge(m: &mut WorkMesh, p: &EdgeRotatePlan) -> Rewrite {
 mod tests {
     use super::super::testutil::*;
     use super::*;
+
+    #[test]
+    fn a_rotation_never_joins_two_vertices_at_one_point() {
+        // each spin joins three corner pairs for the first time: the new edge and two
+        // diagonals; any of them at one point refuses that spin only
+        let m = work_grid(4, 4);
+        let h = (0..64).find(|&h| m.twin(h) != INVALID && check_rotate_edge(&m, h, Spin::Ccw).is_ok()).unwrap();
+        let [a, b, c, d, e, f] = hexagon(&m, h);
+        let pairs = [(Spin::Ccw, [(c, e), (e, d), (c, f)]), (Spin::Cw, [(d, f), (f, c), (d, e)])];
+        for (spin, fresh) in pairs {
+            let other = if spin == Spin::Ccw { Spin::Cw } else { Spin::Ccw };
+            for (u, w) in fresh {
+                let mut g = m.clone();
+                g.pos[w as usize] = g.pos[u as usize];
+                assert_eq!(check_rotate_edge(&g, h, spin).unwrap_err(), Reject::WouldJoinCoincident);
+                let ok = check_rotate_edge(&g, h, other);
+                // (unless the same pair is also fresh for the other spin)
+                if !pairs.iter().any(|(s, p)| *s == other && p.iter().any(|&x| x == (u, w) || x == (w, u))) {
+                    assert!(ok.is_ok(), "{other:?} refused for {u}-{w}: {ok:?}");
+                }
+            }
+        }
+        // pairs that already share a face do not count: a and b are an edge of F1 already
+        let mut g = m.clone();
+        g.pos[b as usize] = g.pos[a as usize];
+        assert!(check_rotate_edge(&g, h, Spin::Ccw).is_ok());
+    }
 
     #[test]
     fn rotations_keep_invariants_and_invert() {

@@ -31,6 +31,10 @@ pub(crate) enum Reject {
     WouldRepeatVertex,
     /// The result would have two edges joining the same pair of vertices.
     WouldDuplicateEdge,
+    /// The result would have a face with two corners at one point (distinct vertices at the
+    /// same position: the copies validation makes of a non-manifold vertex, as on the
+    /// beetle): an edge or diagonal of length 0.
+    WouldJoinCoincident,
     /// The result would touch the border twice at one vertex (changing the topology).
     WouldPinchBorder,
     /// The face is a whole component on its own.

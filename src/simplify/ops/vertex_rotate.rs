@@ -46,6 +46,11 @@ pub(crate) fn check_rotate_vertex(m: &WorkMesh, v: u32, doublets_ok: bool) -> Re
         if q.contains(&qi) || m.adjacent(v, qi) {
             return Err(Reject::WouldDuplicateEdge);
         }
+        // (the new quad holding q_(i-1) and q_i joins them as a diagonal, the only corner
+        // pair the rotation makes that no face had)
+        if q.last().is_some_and(|&l: &u32| m.pos[l as usize] == m.pos[qi as usize]) {
+            return Err(Reject::WouldJoinCoincident);
+        }
         q.push(qi);
         if !doublets_ok {
             let border = m.is_border_vertex(p);
@@ -53,6 +58,9 @@ pub(crate) fn check_rotate_vertex(m: &WorkMesh, v: u32, doublets_ok: bool) -> Re
                 return Err(Reject::WouldLowerValence);
             }
         }
+    }
+    if q.len() > 1 && m.pos[q[0] as usize] == m.pos[q[q.len() - 1] as usize] {
+        return Err(Reject::WouldJoinCoincident);
     }
     Ok(VertexRotatePlan { v, fan })
 }
@@ -118,6 +126,22 @@ mod tests {
         now.sort();
         was.sort();
         assert_eq!(now, was);
+    }
+
+    #[test]
+    fn a_rotation_never_joins_two_vertices_at_one_point() {
+        // in the 4 x 4 grid, vertex 12's diagonal neighbours are 6, 8, 16 and 18; the
+        // rotation makes 6-8 (and the others) diagonals of new quads
+        let mut m = work_grid(4, 4);
+        assert!(check_rotate_vertex(&m, 12, false).is_ok());
+        m.pos[8] = m.pos[6];
+        assert_eq!(check_rotate_vertex(&m, 12, false).unwrap_err(), Reject::WouldJoinCoincident);
+        // (first and last of the fan too)
+        let mut m = work_grid(4, 4);
+        m.pos[18] = m.pos[6];
+        assert!(check_rotate_vertex(&m, 12, false).is_ok(), "6 and 18 stay opposite");
+        m.pos[16] = m.pos[18];
+        assert_eq!(check_rotate_vertex(&m, 12, false).unwrap_err(), Reject::WouldJoinCoincident);
     }
 
     #[test]
