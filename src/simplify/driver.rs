@@ -790,6 +790,21 @@ impl Simplifier {
         false
     }
 
+    /// True if the vertex merging `keep` and `gone` would start at `start` on top of another
+    /// corner of their faces (distinct vertices at one point: validation's copies of a
+    /// non-manifold vertex). A pinned merged vertex never leaves it, and their shared quad
+    /// would have an edge or diagonal of length 0.
+    fn lands_on_a_neighbour(&self, keep: u32, gone: u32, start: DVec3) -> bool {
+        [keep, gone].iter().any(|&v| {
+            self.m.outgoing(v).any(|h| {
+                (1..4).any(|k| {
+                    let u = self.m.origin(step(h, k));
+                    u != keep && u != gone && self.m.pos[u as usize] == start
+                })
+            })
+        })
+    }
+
     /// The constraint and starting position of the vertex that merging `gone` into `keep`
     /// creates (the stronger constraint wins; two curve vertices must share their curve).
     fn merged_constraint(&self, keep: u32, gone: u32, dangling: Option<u32>) -> Result<(Constraint, DVec3), Reject> {
@@ -845,6 +860,9 @@ impl Simplifier {
         let h = (4 * f..4 * f + 4).find(|&g| self.m.origin(g) == keep).ok_or(Reject::Dead)?;
         let plan = check_collapse_diagonal(&self.m, h)?;
         let (con, start) = self.merged_constraint(plan.keep, plan.gone, plan.dangling)?;
+        if self.lands_on_a_neighbour(plan.keep, plan.gone, start) {
+            return Err(Reject::WouldJoinCoincident);
+        }
         if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) {
             return Err(Reject::WouldFlip);
         }
@@ -970,6 +988,10 @@ impl Simplifier {
                     continue;
                 }
             };
+            if self.lands_on_a_neighbour(keep, gone, start) {
+                why = Reject::WouldJoinCoincident;
+                continue;
+            }
             let cons = &self.cons;
             // (the rotation takes an edge from each spoke end: a pinned one must not be left
             // with two faces, see `leaves_pinned_doublet`)
@@ -1076,6 +1098,7 @@ impl Simplifier {
 #[cfg(test)]
 mod tests {
     use super::super::ops::testutil::cube_n;
+    use super::super::work::step;
     use super::super::*;
     use crate::oplog::{FaceState, OpLog};
 
@@ -1105,6 +1128,31 @@ mod tests {
         assert_eq!(st.quad_count(), out.quad_count());
         log.replay_backward(&mut st).unwrap();
         assert_eq!(st, FaceState::from_quad_mesh(&g));
+    }
+
+    #[test]
+    fn a_merged_vertex_never_starts_on_another_corner() {
+        // the grid's corner 0 (pinned) and a vertex of the quad next to its neighbour at one
+        // point: merging into the corner would put both in one quad
+        let g = doc_grid(4);
+        let s = Simplifier::new(&g, None, Options::default()).unwrap();
+        let corner = (0..s.m.pos.len() as u32).find(|&v| s.m.pos[v as usize] == glam::DVec3::ZERO).unwrap();
+        assert_eq!(s.cons[corner as usize], super::super::smooth::Constraint::Pinned);
+        // the corner's quad, its opposite corner, and a vertex of that one's other quads
+        let h = s.m.vhe[corner as usize];
+        let far = s.m.origin(step(h, 2));
+        let other =
+            s.m.outgoing(far)
+                .flat_map(|g| (1..4).map(move |k| step(g, k)))
+                .map(|g| s.m.origin(g))
+                .find(|&u| u != corner && !s.m.outgoing(corner).any(|g| (0..4).any(|k| s.m.origin(step(g, k)) == u)))
+                .unwrap();
+        let at = s.m.pos[corner as usize];
+        assert!(!s.lands_on_a_neighbour(corner, far, at));
+        let mut t = s;
+        t.m.pos[other as usize] = at;
+        assert!(t.lands_on_a_neighbour(corner, far, at));
+        assert!(!t.lands_on_a_neighbour(corner, far, at + glam::DVec3::X * 1e-9));
     }
 
     #[test]
