@@ -524,6 +524,10 @@ fn cli_keeps_the_quads_of_a_mixed_input() {
     let got: HashSet<[u32; 4]> = back.faces().map(|f| sorted([f[0], f[1], f[2], f[3]])).collect();
     assert_eq!(got.len(), 81);
     assert!(faces.iter().filter(|f| f.len() == 4).all(|f| got.contains(&sorted([f[0], f[1], f[2], f[3]]))));
+    let (code, stdout, stderr) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&out), &s("--json"), &s("-q")]);
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!((v["input_quads"].as_u64(), v["input_quads_kept"].as_u64()), (Some(79), Some(79)), "{stdout}");
     // `simplify` converts the same way; asked to pair everything again, nothing is promised
     let (code, _, stderr) =
         quadlod(&[&s("simplify"), &os(&input), &s("--quads"), &s("40"), &s("-o"), &os(&dir.join("s.obj"))]);

@@ -45,6 +45,8 @@ pub struct Polygons<'a> {
 /// without (`--triangulate-quads`: the user asked for quads to be paired again), squareness
 /// alone decides.
 ///
+/// Also returns, with polygons, how many input quads were kept and how many there were.
+///
 /// # Errors
 /// A failed conversion, naming the file.
 pub fn convert_to_quads(
@@ -53,20 +55,18 @@ pub fn convert_to_quads(
     polygons: Option<Polygons<'_>>,
     options: &quadlod::quadrangulate::Options,
     progress: Option<&mut dyn FnMut(quadlod::quadrangulate::Progress)>,
-) -> anyhow::Result<quadlod::quadrangulate::Quadrangulation> {
+) -> anyhow::Result<(quadlod::quadrangulate::Quadrangulation, Option<(usize, usize)>)> {
     use quadlod::quadrangulate::{quadrangulate, quadrangulate_polygons};
     let q = match &polygons {
         None => quadrangulate(tri, options, progress),
         Some(p) => quadrangulate_polygons(tri, p.face_origin, options, progress),
     }
     .with_context(|| format!("{}: tri-to-quad conversion failed", path.display()))?;
-    if let Some(p) = polygons {
-        let (kept, of) = kept_quads(p.input, p.vertex_map, &q.mesh);
-        if of > 0 {
-            eprintln!("{}: kept {} of its {} quads as they were", path.display(), thousands(kept), thousands(of));
-        }
+    let kept = polygons.map(|p| kept_quads(p.input, p.vertex_map, &q.mesh));
+    if let Some((kept, of)) = kept.filter(|&(_, of)| of > 0) {
+        eprintln!("{}: kept {} of its {} quads as they were", path.display(), thousands(kept), thousands(of));
     }
-    Ok(q)
+    Ok((q, kept))
 }
 
 /// How many of `input`'s quads (in its numbering; `vertex_map` gives each input vertex's id
@@ -148,7 +148,7 @@ pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::C
                 face_origin: &face_origin,
                 vertex_map: &vertex_map,
             });
-            let q = convert_to_quads(path, &t, polygons, &Default::default(), Some(&mut cb))?;
+            let (q, _) = convert_to_quads(path, &t, polygons, &Default::default(), Some(&mut cb))?;
             bar.finish_and_clear();
             if !ctx.quiet {
                 eprintln!(

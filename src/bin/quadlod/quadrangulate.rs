@@ -50,6 +50,10 @@ struct JsonOut<'a> {
     seconds: f64,
     report: &'a Report,
     border_splits: usize,
+    /// Quads of a mixed input (0 for triangles, or with `--triangulate-quads`).
+    input_quads: usize,
+    /// Of those, how many the output has as they were.
+    input_quads_kept: usize,
     quality: quadlod::metrics::Table1,
 }
 
@@ -90,7 +94,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         face_origin: &checked.face_origin,
         vertex_map: &checked.vertex_map,
     });
-    let q = convert_to_quads(&args.input, tri, polygons, &options, Some(&mut on_progress))?;
+    let (q, kept) = convert_to_quads(&args.input, tri, polygons, &options, Some(&mut on_progress))?;
     let seconds = t0.elapsed().as_secs_f64();
     bar.finish_and_clear();
     let poly = q.mesh.to_poly();
@@ -106,6 +110,8 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
             seconds,
             report: r,
             border_splits: q.border_splits.len(),
+            input_quads: kept.map_or(0, |k| k.1),
+            input_quads_kept: kept.map_or(0, |k| k.0),
             quality,
         };
         println!("{}", serde_json::to_string_pretty(&out)?);
