@@ -15,6 +15,12 @@ use super::smooth::Constraint;
 use super::work::step;
 use glam::DVec3;
 
+/// A healing snap (see [`Simplifier::heal_across`]) is refused if it brings the vertex nearer
+/// than this, in `mu`, to a neighbour or a corner of the line. Only (nearly) coincident points
+/// are refused: a wider gap, such as smoothing's, changes which quads heal, and on the box of
+/// `tests/features.rs` that left a corner with two faces.
+const HEAL_MIN_GAP_REL_MU: f64 = 1e-6;
+
 /// A pulled vertex closer to its feature line than this fraction of the attraction radius
 /// snaps onto it.
 const SNAP_REL: f64 = 0.05;
@@ -91,14 +97,18 @@ impl Simplifier {
             }
             cands.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
             for (_, x, p, s) in cands {
-                if !self.m.would_flip_one(x, p) {
-                    let from = self.m.pos[x as usize];
+                let (from, free) = (self.m.pos[x as usize], self.cons[x as usize]);
+                // (as on the line: the squeeze test also reads its corners; the projection
+                // can land exactly on a neighbour already on the line, or on a corner, and two
+                // vertices at one point never part again: random lines on a wavy grid)
+                self.cons[x as usize] = Constraint::Curve(s);
+                if !self.m.would_flip_one(x, p) && !self.squeezes_within(x, from, p, HEAL_MIN_GAP_REL_MU * self.mu) {
                     self.m.pos[x as usize] = p;
-                    self.cons[x as usize] = Constraint::Curve(s);
                     self.update_lambda(x);
                     self.note_moved(x, from);
                     break;
                 }
+                self.cons[x as usize] = free;
             }
         }
     }

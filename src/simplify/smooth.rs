@@ -269,7 +269,7 @@ impl Simplifier {
     /// True if moving `v` from `old` to `q` brings it closer to a neighbour (edge or
     /// diagonal) that is then nearer than `min`, or, for a vertex on a line, to a corner of
     /// the line (see [`Curves::squeezes_corner`](super::reference::Curves::squeezes_corner)).
-    fn squeezes_within(&self, v: u32, old: DVec3, q: DVec3, min: f64) -> bool {
+    pub(crate) fn squeezes_within(&self, v: u32, old: DVec3, q: DVec3, min: f64) -> bool {
         if let Constraint::Curve(s) = self.cons[v as usize] {
             if self.curves.squeezes_corner(s, old, q, min) {
                 return true;
