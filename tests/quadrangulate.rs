@@ -257,6 +257,22 @@ fn cell(w: u32, i: u32, j: u32) -> [u32; 4] {
     [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)]
 }
 
+/// The `w` x `h` grid of [`grid_points`] with cell (4, 3) fanned into four triangles around
+/// its centre (a vertex appended to the points): `w * h - 1` quads and four triangles.
+fn fanned_grid(w: u32, h: u32) -> (Vec<DVec3>, Vec<Vec<u32>>) {
+    let mut p = grid_points(w, h);
+    let c = cell(w, 4, 3);
+    let centre = p.len() as u32;
+    p.push(c.iter().map(|&x| p[x as usize]).sum::<DVec3>() / 4.0);
+    let mut faces: Vec<Vec<u32>> = (0..h)
+        .flat_map(|j| (0..w).map(move |i| (i, j)))
+        .filter(|&ij| ij != (4, 3))
+        .map(|(i, j)| cell(w, i, j).to_vec())
+        .collect();
+    faces.extend((0..4).map(|k| vec![c[k], c[(k + 1) % 4], centre]));
+    (p, faces)
+}
+
 /// Validates `faces` (mixed arity: triangulated, with each triangle's polygon) and converts
 /// it with the polygons; returns the result and how many of the input quads it kept.
 fn convert_mixed(name: &str, p: Vec<DVec3>, faces: &[Vec<u32>], opt: &Options) -> (Quadrangulation, usize) {
@@ -303,17 +319,8 @@ fn triangulated_quads_pair_back_into_themselves() {
 #[test]
 fn mixed_input_keeps_its_quads() {
     let (w, h) = (10, 8);
-    let mut p = grid_points(w, h);
     // (1) cell (4, 3) fanned into four triangles around its centre: the other 79 quads stay
-    let c = cell(w, 4, 3);
-    let centre = p.len() as u32;
-    p.push(c.iter().map(|&x| p[x as usize]).sum::<DVec3>() / 4.0);
-    let mut faces: Vec<Vec<u32>> = (0..h)
-        .flat_map(|j| (0..w).map(move |i| (i, j)))
-        .filter(|&ij| ij != (4, 3))
-        .map(|(i, j)| cell(w, i, j).to_vec())
-        .collect();
-    faces.extend((0..4).map(|k| vec![c[k], c[(k + 1) % 4], centre]));
+    let (p, faces) = fanned_grid(w, h);
     for opt in option_sets() {
         let (q, kept) = convert_mixed("fan", p.clone(), &faces, &opt);
         assert_eq!(q.mesh.quad_count(), 81);
@@ -498,25 +505,14 @@ fn cli_converts_reports_and_refuses() {
 
 #[test]
 fn cli_keeps_the_quads_of_a_mixed_input() {
-    let dir = std::env::temp_dir().join(format!("quadlod-quadrangulate-mixed-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = crate::common::TempDir::new("quadrangulate-mixed");
     let os = |p: &Path| p.as_os_str().to_owned();
     let s = |t: &str| std::ffi::OsString::from(t);
     // the rhombus grid of `mixed_input_keeps_its_quads` with one cell fanned
-    let (w, h) = (10, 8);
-    let mut p = grid_points(w, h);
-    let c = cell(w, 4, 3);
-    let centre = p.len() as u32;
-    p.push(c.iter().map(|&x| p[x as usize]).sum::<DVec3>() / 4.0);
-    let mut faces: Vec<Vec<u32>> = (0..h)
-        .flat_map(|j| (0..w).map(move |i| (i, j)))
-        .filter(|&ij| ij != (4, 3))
-        .map(|(i, j)| cell(w, i, j).to_vec())
-        .collect();
-    faces.extend((0..4).map(|k| vec![c[k], c[(k + 1) % 4], centre]));
-    let input = dir.join("mixed.obj");
+    let (p, faces) = fanned_grid(10, 8);
+    let input = dir.path("mixed.obj");
     quadlod::io::write_mesh(&input, &PolyMesh::from_faces(p, &faces), &Default::default()).unwrap();
-    let out = dir.join("mixed_quads.obj");
+    let out = dir.path("mixed_quads.obj");
     let (code, _, stderr) = quadlod(&[&s("quadrangulate"), &os(&input), &os(&out)]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stderr.contains("kept 79 of its 79 quads as they were"), "{stderr}");
@@ -530,14 +526,13 @@ fn cli_keeps_the_quads_of_a_mixed_input() {
     assert_eq!((v["input_quads"].as_u64(), v["input_quads_kept"].as_u64()), (Some(79), Some(79)), "{stdout}");
     // `simplify` converts the same way; asked to pair everything again, nothing is promised
     let (code, _, stderr) =
-        quadlod(&[&s("simplify"), &os(&input), &s("--quads"), &s("40"), &s("-o"), &os(&dir.join("s.obj"))]);
+        quadlod(&[&s("simplify"), &os(&input), &s("--quads"), &s("40"), &s("-o"), &os(&dir.path("s.obj"))]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stderr.contains("kept 79 of its 79 quads"), "{stderr}");
     let (code, _, stderr) =
         quadlod(&[&s("quadrangulate"), &os(&input), &os(&out), &s("--triangulate-quads"), &s("-q")]);
     assert_eq!(code, 0, "{stderr}");
     assert!(!stderr.contains("kept"), "{stderr}");
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 fn out_mesh(p: &Path) -> quadlod::PolyMesh {

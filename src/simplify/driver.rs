@@ -214,7 +214,7 @@ impl Simplifier {
             }
             // (and geometrically: no two corners of a quad, edge or diagonal, at one point)
             for f in (0..self.m.face_slots() as u32).filter(|&f| self.m.face_alive(f)) {
-                let c = [0, 1, 2, 3].map(|k| self.m.hv[(4 * f + k) as usize]);
+                let c = self.m.quad(f);
                 for (i, j) in [(0, 1), (1, 2), (2, 3), (3, 0), (0, 2), (1, 3)] {
                     if self.m.pos[c[i] as usize] == self.m.pos[c[j] as usize] {
                         panic!("after {what}: corners {} and {} of face {f} are at one point", c[i], c[j]);
@@ -806,14 +806,15 @@ impl Simplifier {
     }
 
     /// The constraint and starting position of the vertex that merging `gone` into `keep`
-    /// creates (the stronger constraint wins; two curve vertices must share their curve).
+    /// creates (the stronger constraint wins; two curve vertices must share their curve; the
+    /// start must not be on another corner, see [`Self::lands_on_a_neighbour`]).
     fn merged_constraint(&self, keep: u32, gone: u32, dangling: Option<u32>) -> Result<(Constraint, DVec3), Reject> {
         if dangling.is_some_and(|d| self.cons[d as usize] == Constraint::Pinned) {
             return Err(Reject::Constraint);
         }
         let (pk, pg) = (self.m.pos[keep as usize], self.m.pos[gone as usize]);
         let mid = (pk + pg) * 0.5;
-        Ok(match (self.cons[keep as usize], self.cons[gone as usize]) {
+        let (con, start) = match (self.cons[keep as usize], self.cons[gone as usize]) {
             (Constraint::Pinned, Constraint::Pinned) => return Err(Reject::Constraint),
             (Constraint::Pinned, _) => (Constraint::Pinned, pk),
             (_, Constraint::Pinned) => (Constraint::Pinned, pg),
@@ -830,7 +831,11 @@ impl Simplifier {
                 let (q, t) = self.reference.project(mid, a);
                 (Constraint::Free(t), q)
             }
-        })
+        };
+        if self.lands_on_a_neighbour(keep, gone, start) {
+            return Err(Reject::WouldJoinCoincident);
+        }
+        Ok((con, start))
     }
 
     /// Marks the corners of the faces around `v` as near a feature if `v` is on a line or
@@ -860,9 +865,6 @@ impl Simplifier {
         let h = (4 * f..4 * f + 4).find(|&g| self.m.origin(g) == keep).ok_or(Reject::Dead)?;
         let plan = check_collapse_diagonal(&self.m, h)?;
         let (con, start) = self.merged_constraint(plan.keep, plan.gone, plan.dangling)?;
-        if self.lands_on_a_neighbour(plan.keep, plan.gone, start) {
-            return Err(Reject::WouldJoinCoincident);
-        }
         if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) {
             return Err(Reject::WouldFlip);
         }
@@ -988,10 +990,6 @@ impl Simplifier {
                     continue;
                 }
             };
-            if self.lands_on_a_neighbour(keep, gone, start) {
-                why = Reject::WouldJoinCoincident;
-                continue;
-            }
             let cons = &self.cons;
             // (the rotation takes an edge from each spoke end: a pinned one must not be left
             // with two faces, see `leaves_pinned_doublet`)

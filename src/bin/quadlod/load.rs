@@ -14,8 +14,7 @@ use std::path::Path;
 /// A read error (it names the file and the line or byte offset) or a validation error,
 /// with the file name as context.
 pub fn load_mesh(path: &Path, repairs: &RepairOptions) -> anyhow::Result<Validated> {
-    let poly = io::read_mesh(path)?;
-    checked(path, &poly, repairs)
+    load_mesh_and_input(path, repairs).map(|(_, checked)| checked)
 }
 
 /// [`load_mesh`], also returning the mesh as read.
@@ -133,8 +132,7 @@ pub struct LoadedQuads {
 /// # Errors
 /// As [`load_mesh`], or a failed conversion.
 pub fn load_quads(path: &Path, repairs: &RepairOptions, ctx: &crate::progress::Ctx) -> anyhow::Result<LoadedQuads> {
-    let input = io::read_mesh(path)?;
-    let Validated { mesh, vertex_map, face_origin, .. } = checked(path, &input, repairs)?;
+    let (input, Validated { mesh, vertex_map, face_origin, .. }) = load_mesh_and_input(path, repairs)?;
     match mesh {
         quadlod::ValidMesh::Quad(q) => Ok(LoadedQuads { quads: q, reference: None, input, vertex_map }),
         quadlod::ValidMesh::Tri(t) => {
