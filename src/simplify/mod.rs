@@ -27,6 +27,7 @@
 //! ```
 
 mod driver;
+mod facing;
 mod features;
 pub(crate) mod ops;
 mod queue;
