@@ -161,31 +161,6 @@ fn bunny_at_40_quads_has_no_degenerate_edge() {
     }
 }
 
-/// No quad of fertility faces away from the original surface at levels from 4,000 quads down
-/// to 1/7 of its quads (each run continues the one before). The flip tests compare a quad's
-/// normal with its normal before each change, and before the tests against the surface's
-/// normal (`simplify::facing`) a few steps in a row turned quads over: 3 at 4,000 quads.
-/// (Left out: 4,500 quads, soon after step 1 smoothed the converted mesh, which has 7 such
-/// quads of its own; 16 there, 26 before. And below some 500 quads, where quads 10 to 25
-/// units wide wrap around the statue's arms, a few units thick: the normals at their corners
-/// point up to 140 degrees apart, and the triangle nearest the centre of a few of them faces
-/// the other way.)
-#[test]
-fn fertility_levels_have_no_quad_facing_away() {
-    let Some((poly, tri, m0)) = common::shared_tri_quads("fertility.off") else { return };
-    let mut s = Simplifier::new(&m0, Some(&tri), Options::default()).unwrap();
-    for n in [4000, 3000, 2000, 1000, 714] {
-        s.run(Target::Quads(n), &mut quadlod::oplog::NullSink, None);
-        let out = s.mesh().to_poly();
-        let cmp = quadlod::metrics::stats(&out, Some(&poly), &Default::default(), None)
-            .unwrap()
-            .reference_comparison
-            .unwrap();
-        let f = cmp.flipped.unwrap();
-        assert_eq!(f.flipped_faces, 0, "{n} quads: {f:?}");
-    }
-}
-
 #[test]
 fn bunny_meets_the_paper_at_5k_quads() {
     let Some((_, tri, m0)) = common::shared_tri_quads("bunny.obj") else { return };
@@ -277,9 +252,7 @@ fn lines_keep_their_vertices_off_the_corners() {
         s.check_every_step(true);
         s.run(Target::Quads(n), &mut quadlod::oplog::NullSink, None);
         let h = quadlod::metrics::mesh_stats(&s.mesh().to_poly()).unwrap().homeometry.all.unwrap();
-        // (0 before the fix; the cage's own minimum is 0.009, and the tests against quads
-        // facing away from the surface left 0.18 at 26 quads, against 0.43 before them)
-        assert!(h.min > 0.1, "{n} quads: {h:?}");
+        assert!(h.min > 0.2, "{n} quads: {h:?}");
     }
 }
 

@@ -1,6 +1,5 @@
 //! The simplification loop (paper Sec. 3.1, steps 1-3).
 
-use super::facing;
 use super::ops::diagonal_collapse::{check_collapse_diagonal, collapse_diagonal};
 use super::ops::doublet::{check_remove_doublet, is_doublet, remove_doublet};
 use super::ops::edge_collapse::{begin_collapse_edge, check_collapse_edge};
@@ -709,7 +708,7 @@ impl Simplifier {
                 RotateElem::Edge(h, _) => self.is_feature_edge(self.m.origin(h), self.m.dest(h)),
                 RotateElem::Vertex(v) => self.has_feature_edge(v, INVALID),
             };
-            if tears || self.rotation_turns_away(e) {
+            if tears {
                 self.rs[id as usize].refused = true;
                 continue;
             }
@@ -866,7 +865,7 @@ impl Simplifier {
         let h = (4 * f..4 * f + 4).find(|&g| self.m.origin(g) == keep).ok_or(Reject::Dead)?;
         let plan = check_collapse_diagonal(&self.m, h)?;
         let (con, start) = self.merged_constraint(plan.keep, plan.gone, plan.dangling)?;
-        if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) || self.collapse_turns_away(&plan, start) {
+        if self.m.would_flip(&[plan.keep, plan.gone], start, plan.face) {
             return Err(Reject::WouldFlip);
         }
         if leaves_pinned_doublet(&self.m, &self.cons, &plan) {
@@ -991,19 +990,14 @@ impl Simplifier {
                     continue;
                 }
             };
-            // (quads facing away from the surface before the rotation, see `facing`)
-            let away_before =
-                facing::count_away_around(&self.m, &self.cons, &self.reference, [keep, gone], INVALID, None);
-            let (cons, reference) = (&self.cons, &self.reference);
+            let cons = &self.cons;
             // (the rotation takes an edge from each spoke end: a pinned one must not be left
             // with two faces, see `leaves_pinned_doublet`)
             // (only the pinned ones are kept: in the usual case, none, and no allocation)
             let spokes: Vec<u32> =
                 rot.fan.iter().map(|&h| self.m.dest(h)).filter(|&v| cons[v as usize] == Constraint::Pinned).collect();
             let no_flip = |m: &WorkMesh, p: &super::ops::diagonal_collapse::DiagonalPlan| {
-                if m.would_flip(&[p.keep, p.gone], start, p.face)
-                    || facing::collapse_count_away(m, cons, reference, p, start) > away_before
-                {
+                if m.would_flip(&[p.keep, p.gone], start, p.face) {
                     Err(Reject::WouldFlip)
                 } else if leaves_pinned_doublet(m, cons, p)
                     || spokes.iter().any(|&v| v != p.gone && pinned_with(m, cons, v, 2))
@@ -1041,11 +1035,7 @@ impl Simplifier {
             let q = self.constrain(w, p);
             let old = self.m.pos[w as usize];
             let squeezed = matches!(saved, Constraint::Curve(_)) && self.squeezes_an_edge(w, old, q);
-            if squeezed
-                || self.m.would_flip_one(w, q)
-                || (self.near_feature[w as usize] && self.m.would_fold(w, q))
-                || self.turns_away(w, q)
-            {
+            if squeezed || self.m.would_flip_one(w, q) || (self.near_feature[w as usize] && self.m.would_fold(w, q)) {
                 self.cons[w as usize] = saved;
                 break;
             }

@@ -102,10 +102,7 @@ impl Simplifier {
                 // can land exactly on a neighbour already on the line, or on a corner, and two
                 // vertices at one point never part again: random lines on a wavy grid)
                 self.cons[x as usize] = Constraint::Curve(s);
-                if !self.m.would_flip_one(x, p)
-                    && !self.squeezes_within(x, from, p, HEAL_MIN_GAP_REL_MU * self.mu)
-                    && !self.turns_away(x, p)
-                {
+                if !self.m.would_flip_one(x, p) && !self.squeezes_within(x, from, p, HEAL_MIN_GAP_REL_MU * self.mu) {
                     self.m.pos[x as usize] = p;
                     self.update_lambda(x);
                     self.note_moved(x, from);

@@ -27,7 +27,6 @@
 //! ```
 
 mod driver;
-mod facing;
 mod features;
 pub(crate) mod ops;
 mod queue;

@@ -326,8 +326,7 @@ impl Simplifier {
     }
 
     /// True if the move of `v` from `old` to `q` is not taken: it would turn a quad over or
-    /// fold one, or squeeze an edge (for a vertex on a line, also make a quad face away from
-    /// the surface). `saved` is `v`'s constraint before the move, `safe` and
+    /// fold one, or squeeze an edge. `saved` is `v`'s constraint before the move, `safe` and
     /// `near` what [`Self::relaxed_and_safe`] found.
     fn refuses(&self, v: u32, old: DVec3, q: DVec3, saved: Constraint, safe: f64, near: f64) -> bool {
         // Over-relaxed smoothing overshoots: it also checks free vertices for folds (where the
@@ -341,10 +340,8 @@ impl Simplifier {
             return true;
         }
         if on_curve {
-            // (and no quad turned to face away from the surface, see `facing`: sliding along
-            // a line, vertices turned thin quads over a few steps in a row)
             let min = if over { OVER_MIN_GAP_REL_MU } else { MIN_EDGE_REL_MU } * self.mu;
-            return self.squeezes_within(v, old, q, min) || self.m.would_fold(v, q) || self.turns_away(v, q);
+            return self.squeezes_within(v, old, q, min) || self.m.would_fold(v, q);
         }
         // (no neighbour can come nearer than `near - |q - old|`)
         let gap = OVER_MIN_GAP_REL_MU * self.mu;

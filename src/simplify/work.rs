@@ -244,46 +244,6 @@ impl WorkMesh {
         false
     }
 
-    /// True if moving `v` to `to` makes a quad of its fan face away from the unit surface
-    /// normal `n` (its normal less than `min_cos` from `n`, see
-    /// [`facing`](super::facing)) and more so than before. The fan walk of
-    /// [`Self::would_flip_one`]; a zero `n` tests nothing.
-    pub fn would_turn(&self, v: u32, to: DVec3, n: DVec3, min_cos: f64) -> bool {
-        let (hv, twin, pos) = (&self.hv, &self.twin, &self.pos);
-        let x = pos[v as usize];
-        let first = self.vhe[v as usize];
-        if first == INVALID || n == DVec3::ZERO {
-            return false;
-        }
-        let cos = |q: DVec3| {
-            let l = q.length();
-            if l > 0.0 {
-                q.dot(n) / l
-            } else {
-                0.0
-            }
-        };
-        let mut h = first;
-        for _ in 0..hv.len() / 4 {
-            let h1 = next(h);
-            let a = pos[hv[h1 as usize] as usize];
-            let b = pos[hv[next(h1) as usize] as usize];
-            let c = pos[hv[prev(h) as usize] as usize];
-            let d = c - a;
-            let new = (b - to).cross(d);
-            let dn = new.dot(n);
-            if (dn < 0.0 || dn * dn < min_cos * min_cos * new.length_squared()) && cos(new) < cos((b - x).cross(d)) {
-                return true;
-            }
-            let t = twin[prev(h) as usize];
-            if t == INVALID || t == first {
-                break;
-            }
-            h = t;
-        }
-        false
-    }
-
     /// True if moving `v` to `to` makes more corners of its quads fold back (a corner
     /// triangle's normal against its quad's normal) than before. [`Self::would_flip_one`]
     /// sees only a quad's vector area, which a thin quad lying along a feature line can keep
