@@ -86,7 +86,9 @@
 //!
 //! **Flipped faces** ([`Flipped`]): a face's Newell normal against the normal of the
 //! reference triangle nearest to the face's vertex centroid; negative dot product = flipped.
-//! This is relative to the reference's orientation.
+//! This is relative to the reference's orientation. The first few flipped faces are named
+//! ([`Flipped::examples`], in face order whatever the number of threads), so that they can
+//! be found.
 //!
 //! # Determinism and speed
 //! Results are bit-identical for any number of rayon threads: work is split into fixed
@@ -119,7 +121,7 @@ mod reference;
 mod summary;
 
 pub use hausdorff::{DirectedDistance, Hausdorff, HausdorffOptions};
-pub use reference::{Flipped, ReferenceComparison, ReferenceSummary};
+pub use reference::{Flipped, ReferenceComparison, ReferenceSummary, FLIPPED_EXAMPLES};
 pub use summary::Summary;
 
 use crate::surface::SurfaceError;

@@ -10,7 +10,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// Faces whose normal disagrees with the reference (see the [module docs](super)).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Flipped {
     /// Faces with a non-zero Newell normal (the others are not tested).
     pub faces_tested: usize,
@@ -23,7 +23,12 @@ pub struct Flipped {
     pub flipped_area_share: Option<f64>,
     /// Mean of the dot products (1 when every face agrees with the reference).
     pub mean_normal_dot: Option<f64>,
+    /// The first [`FLIPPED_EXAMPLES`] flipped faces, by index: where to look.
+    pub examples: Vec<usize>,
 }
+
+/// How many flipped faces [`Flipped::examples`] names.
+pub const FLIPPED_EXAMPLES: usize = 8;
 
 /// A few facts about the reference mesh.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -69,11 +74,11 @@ fn flipped(mesh: &PolyMesh, areas: &[f64], reference: &Surface) -> Flipped {
     const CHUNK: usize = 4096;
     let p = &mesh.positions;
     let faces: Vec<usize> = (0..mesh.face_count()).collect();
-    // per chunk: (tested, flipped, tested area, flipped area, sum of dots)
-    let parts: Vec<(usize, usize, f64, f64, f64)> = faces
+    // per chunk: (tested, flipped, tested area, flipped area, sum of dots, first flipped faces)
+    let parts: Vec<(usize, usize, f64, f64, f64, Vec<usize>)> = faces
         .par_chunks(CHUNK)
         .map(|chunk| {
-            let mut acc = (0, 0, 0.0, 0.0, 0.0);
+            let mut acc = (0, 0, 0.0, 0.0, 0.0, Vec::new());
             let mut hint = u32::MAX;
             for &f in chunk {
                 let face = mesh.face(f);
@@ -94,18 +99,24 @@ fn flipped(mesh: &PolyMesh, areas: &[f64], reference: &Surface) -> Flipped {
                 if dot < 0.0 {
                     acc.1 += 1;
                     acc.3 += areas[f];
+                    if acc.5.len() < FLIPPED_EXAMPLES {
+                        acc.5.push(f);
+                    }
                 }
             }
             acc
         })
         .collect();
     let (mut tested, mut flipped, mut area, mut farea, mut dots) = (0, 0, 0.0, 0.0, 0.0);
-    for &(t, fl, a, fa, d) in &parts {
+    let mut examples = Vec::new();
+    // (chunks in face order, so the examples are the first flipped faces whatever the threads)
+    for (t, fl, a, fa, d, ex) in parts {
         tested += t;
         flipped += fl;
         area += a;
         farea += fa;
         dots += d;
+        examples.extend(ex.into_iter().take(FLIPPED_EXAMPLES - examples.len()));
     }
     Flipped {
         faces_tested: tested,
@@ -113,6 +124,7 @@ fn flipped(mesh: &PolyMesh, areas: &[f64], reference: &Surface) -> Flipped {
         flipped_share: (tested > 0).then(|| flipped as f64 / tested as f64),
         flipped_area_share: (area > 0.0).then(|| farea / area),
         mean_normal_dot: (tested > 0).then(|| dots / tested as f64),
+        examples,
     }
 }
 

@@ -187,18 +187,41 @@ fn perturbation_bounds_the_distance() {
 }
 
 #[test]
+fn flipped_faces_are_named_in_face_order() {
+    // 80 x 60 = 4,800 faces: more than one chunk of the parallel test (4,096)
+    let m = uv_sphere(80, 60);
+    let some = [4_700usize, 17, 4_100, 300];
+    let faces: Vec<Vec<u32>> = m
+        .faces()
+        .enumerate()
+        .map(|(i, f)| if some.contains(&i) { f.iter().rev().copied().collect() } else { f.to_vec() })
+        .collect();
+    let flipped = PolyMesh::from_faces(m.positions.clone(), &faces);
+    let f = stats(&flipped, Some(&m), &StatsOptions::default(), None)
+        .unwrap()
+        .reference_comparison
+        .unwrap()
+        .flipped
+        .unwrap();
+    assert_eq!((f.faces_tested, f.flipped_faces), (4_800, 4));
+    assert_eq!(f.examples, vec![17, 300, 4_100, 4_700]);
+}
+
+#[test]
 fn flipped_faces_and_topology_match() {
     let m = uv_sphere(16, 9);
     let opts = StatsOptions::default();
     let same = stats(&m, Some(&m), &opts, None).unwrap().reference_comparison.unwrap();
     let f = same.flipped.unwrap();
     assert_eq!((f.faces_tested, f.flipped_faces, f.flipped_share), (144, 0, Some(0.0)));
+    assert!(f.examples.is_empty());
     assert!((f.mean_normal_dot.unwrap() - 1.0).abs() < 1e-9);
     assert!(same.topology_matches_reference);
     assert!((same.area_ratio.unwrap() - 1.0).abs() < 1e-15);
     let inv = stats(&reversed(&m), Some(&m), &opts, None).unwrap().reference_comparison.unwrap();
     let f = inv.flipped.unwrap();
     assert_eq!((f.flipped_faces, f.flipped_share, f.flipped_area_share), (144, Some(1.0), Some(1.0)));
+    assert_eq!(f.examples, (0..quadlod::metrics::FLIPPED_EXAMPLES).collect::<Vec<_>>(), "the first flipped faces");
     assert!(inv.hausdorff.max < 1e-12, "same surface, other orientation");
     let torus = stats(&torus(16, 8, 1.0, 0.3), Some(&m), &opts, None).unwrap().reference_comparison.unwrap();
     assert!(!torus.topology_matches_reference);

@@ -221,6 +221,17 @@ fn num(v: Option<f64>) -> String {
     v.map_or_else(|| "-".to_string(), |x| format!("{x:.6}").trim_end_matches('0').trim_end_matches('.').to_string())
 }
 
+/// `"; faces 3, 17, ..."` for the first flipped faces (0-based, in the file's order), or
+/// nothing when there are none.
+fn face_examples(examples: &[usize], total: usize) -> String {
+    if examples.is_empty() {
+        return String::new();
+    }
+    let list: Vec<String> = examples.iter().map(|f| f.to_string()).collect();
+    let more = if total > examples.len() { ", ..." } else { "" };
+    format!("; faces {}{more}", list.join(", "))
+}
+
 fn hist(h: &std::collections::BTreeMap<usize, usize>) -> String {
     if h.is_empty() {
         return "-".into();
@@ -356,11 +367,12 @@ fn print_table(out: &mut impl Write, args: &StatsArgs, s: &Stats, t: &Timing) ->
                 out,
                 "flipped faces",
                 format!(
-                    "{} of {} (area share {}, mean normal dot {})",
+                    "{} of {} (area share {}, mean normal dot {}){}",
                     f.flipped_faces,
                     f.faces_tested,
                     num(f.flipped_area_share),
-                    num(f.mean_normal_dot)
+                    num(f.mean_normal_dot),
+                    face_examples(&f.examples, f.flipped_faces)
                 ),
             )?;
         }
