@@ -233,11 +233,16 @@ fn fandisk_keeps_its_creases_without_flipped_faces() {
     for div in [3, 7, 10] {
         let n = m0.quad_count() / div;
         let out = run(Options::default(), n);
-        let cmp = quadlod::metrics::stats(&out, Some(&poly), &Default::default(), None)
-            .unwrap()
-            .reference_comparison
-            .unwrap();
-        assert_eq!(cmp.flipped.unwrap().flipped_faces, 0, "1/{div}");
+        let st = quadlod::metrics::stats(&out, Some(&poly), &Default::default(), None).unwrap();
+        let cmp = st.reference_comparison.as_ref().unwrap();
+        assert_eq!(cmp.flipped.as_ref().unwrap().flipped_faces, 0, "1/{div}");
+        if div == 3 {
+            // Lines lose vertices as the mesh coarsens (`Simplifier::try_line_vertex`); when
+            // they kept all they were given, their edges were the shortest elements: h max
+            // 3.05 and std 0.193 here, h 0.340 at least (now 2.68, 0.156 and 0.390)
+            let h = st.homeometry.all.as_ref().unwrap();
+            assert!(h.max <= 3.0 && h.std <= 0.17 && h.min >= 0.36, "1/3: {h:?}");
+        }
         let with = feature_fidelity(&out, &creases, 0.02, diag).covered;
         let plain = run(no_creases(), n);
         let without = feature_fidelity(&plain, &creases, 0.02, diag).covered;

@@ -3,7 +3,7 @@
 use super::ops::diagonal_collapse::{check_collapse_diagonal, collapse_diagonal};
 use super::ops::doublet::{check_remove_doublet, is_doublet, remove_doublet};
 use super::ops::edge_collapse::{begin_collapse_edge, check_collapse_edge};
-use super::ops::edge_rotate::{check_rotate_edge, rotate_edge};
+use super::ops::edge_rotate::{check_rotate_edge, check_rotate_edge_leaving, rotate_edge};
 use super::ops::singlet::{check_remove_singlet, remove_singlet};
 use super::ops::vertex_rotate::{check_rotate_vertex, rotate_vertex};
 use super::ops::Reject;
@@ -116,6 +116,11 @@ fn valence_offset(m: &WorkMesh, cons: &[Constraint], keep_doublets: bool, v: u32
     }
     Some(val - if border { 3 } else { 4 })
 }
+
+/// How far (in `mu`) a line may be from the edges that follow it after a line vertex is
+/// removed (see [`Simplifier::try_line_vertex`]): the tolerance at which `quadlod stats
+/// --crease-angle` counts a crease as followed.
+const LINE_DEVIATION_REL_MU: f64 = 0.02;
 
 /// True if `v` is a pinned interior vertex (a feature corner) with `faces` faces.
 fn pinned_with(m: &WorkMesh, cons: &[Constraint], v: u32, faces: usize) -> bool {
@@ -953,6 +958,123 @@ impl Simplifier {
         Err(why)
     }
 
+    /// Removes vertex `x` from the feature line it is on, for the short line edge from `x` to
+    /// `n` (a line edge is never edge-collapsed: the rotation around its end would turn the
+    /// line's next edge into a diagonal, tearing the line). The line's edges stay edges:
+    /// every other edge at `x` is rotated away (either spin takes it off `x`; the shorter new
+    /// edge first), which leaves `x` a doublet between its two line neighbours `p` and `n`;
+    /// the doublet is removed, and the quad it leaves, with `p` and `n` opposite, is
+    /// diagonal-collapsed, merging them on the line. Two line vertices and two quads go.
+    /// This is what the border does with its vertices (see [`Self::try_border_edge`]).
+    /// Without it, a line keeps the vertices it was given, and its edges shrink against
+    /// `mu` as the mesh coarsens: fandisk at 1/3, its ten shortest elements were all line
+    /// edges (homeometry min 0.34). Not where `p` or `n` is a corner, nor where the line
+    /// would end up farther than [`LINE_DEVIATION_REL_MU`] from its new edges (at 0.05 mu,
+    /// fandisk's curved creases were followed 6 points less at 1/7; at 0.02, as much as
+    /// before within 1.5 points). Tried on a copy of the mesh, which replaces the mesh only
+    /// if the final collapse is taken.
+    fn try_line_vertex(&mut self, x: u32, n: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
+        if !matches!(self.cons[x as usize], Constraint::Curve(_)) || self.m.is_border_vertex(x) {
+            return Err(Reject::Constraint);
+        }
+        let line: Vec<u32> =
+            self.m.outgoing(x).map(|g| self.m.dest(g)).filter(|&u| self.is_feature_edge(x, u)).collect();
+        if line.len() != 2 || !line.contains(&n) {
+            return Err(Reject::Constraint);
+        }
+        let p = if line[0] == n { line[1] } else { line[0] };
+        // (not into a corner: the line's edge from the corner would then skip a piece of it)
+        if [p, n].iter().any(|&u| self.cons[u as usize] == Constraint::Pinned) {
+            return Err(Reject::Constraint);
+        }
+        // The line must stay near its edges: `p`, `x` and `n` within LINE_DEVIATION_REL_MU
+        // of `mu` from the line's new edges, from `p`'s other line neighbour to the merged
+        // vertex to `n`'s (a stand-in for the merged vertex: the middle of `p` and `n` on
+        // the line).
+        let beyond = |u: u32| {
+            let mut o = self.m.outgoing(u).map(|g| self.m.dest(g)).filter(|&y| y != x && self.is_feature_edge(u, y));
+            match (o.next(), o.next()) {
+                (Some(y), None) => Some(y),
+                _ => None,
+            }
+        };
+        let (Some(pb), Some(nb)) = (beyond(p), beyond(n)) else { return Err(Reject::Constraint) };
+        let pos = |u: u32| self.m.pos[u as usize];
+        let Constraint::Curve(sx) = self.cons[x as usize] else { return Err(Reject::Constraint) };
+        let (mid, _) = self.curves.project((pos(p) + pos(n)) * 0.5, sx);
+        let off = |y: DVec3, a: DVec3, b: DVec3| {
+            let d = b - a;
+            let t = if d.length_squared() > 0.0 { ((y - a).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
+            y.distance(a + d * t)
+        };
+        let tol = LINE_DEVIATION_REL_MU * self.mu;
+        let dev = off(pos(p), pos(pb), mid).max(off(pos(n), mid, pos(nb))).max(off(pos(x), pos(pb), mid).min(off(
+            pos(x),
+            mid,
+            pos(nb),
+        )));
+        if dev.is_nan() || dev > tol {
+            return Err(Reject::Constraint);
+        }
+        // (every vertex of the faces around x: their candidates change)
+        let mut touched = Vec::new();
+        for g in self.m.outgoing(x) {
+            touched.extend((1..4).map(|k| self.m.origin(step(g, k))));
+        }
+        let mut w = self.m.clone();
+        let mut records = Vec::new();
+        let valence = self.m.valence(x);
+        for _ in 2..valence {
+            let Some(g) = w.outgoing(x).find(|&g| w.dest(g) != p && w.dest(g) != n) else { break };
+            let u = w.dest(g);
+            // (another line through x, or a corner the rotation would leave a doublet)
+            if self.is_feature_edge(x, u) || self.pinned_at_three(u) {
+                return Err(Reject::Constraint);
+            }
+            let len = |spin: Spin| {
+                let (a, b) = super::ops::edge_rotate::rotated_edge(&w, g, spin);
+                w.pos[a as usize].distance(w.pos[b as usize])
+            };
+            let spins = if len(Spin::Cw) < len(Spin::Ccw) { [Spin::Cw, Spin::Ccw] } else { [Spin::Ccw, Spin::Cw] };
+            let plan = spins
+                .iter()
+                .find_map(|&spin| check_rotate_edge_leaving(&w, g, spin, x).ok())
+                .ok_or(Reject::NotApplicable)?;
+            records.push(Record::Rewrite(rotate_edge(&mut w, &plan)));
+        }
+        if w.valence(x) != 2 {
+            return Err(Reject::NotApplicable);
+        }
+        let plan = check_remove_doublet(&w, x)?;
+        let doublet = remove_doublet(&mut w, &plan);
+        let f = face_of(plan.keep_he);
+        let q = w.quad(f);
+        let k =
+            (0..2).find(|&k| [q[k], q[k + 2]] == [p, n] || [q[k], q[k + 2]] == [n, p]).ok_or(Reject::NotApplicable)?;
+        let before = std::mem::replace(&mut self.m, w);
+        let mut staged = crate::oplog::OpLog::default();
+        match self.try_diagonal(f, k as u32, &mut staged) {
+            Ok(()) => {
+                self.report.line_vertices_removed += 1;
+                for r in &records {
+                    sink.record(r);
+                }
+                sink.record(&Record::Collapse(doublet));
+                for r in &staged.records {
+                    sink.record(r);
+                }
+                for u in touched {
+                    self.touch_star(u);
+                }
+                Ok(())
+            }
+            Err(r) => {
+                self.m = before;
+                Err(r)
+            }
+        }
+    }
+
     fn try_edge(&mut self, h: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
         let t = self.m.twin(h);
         if t == INVALID {
@@ -973,7 +1095,16 @@ impl Simplifier {
         for g in order {
             let (keep, gone) = (self.m.origin(g), self.m.dest(g));
             if self.has_feature_edge(keep, gone) {
-                why = Reject::Constraint;
+                // (an edge collapse would tear the line at `keep`; along the line, remove
+                // `keep` from it instead)
+                why = if self.is_feature_edge(keep, gone) {
+                    match self.try_line_vertex(keep, gone, sink) {
+                        Ok(()) => return Ok(()),
+                        Err(r) => r,
+                    }
+                } else {
+                    Reject::Constraint
+                };
                 continue;
             }
             let rot = match check_collapse_edge(&self.m, g) {

@@ -193,6 +193,10 @@ pub struct Report {
     pub vertex_rotations: usize,
     /// Doublets removed.
     pub doublets_removed: usize,
+    /// Vertices removed from feature lines, each with its two line neighbours merged (the
+    /// rotations and the doublet removal inside are not counted apart; the final diagonal
+    /// collapse is, in `diagonal_collapses`).
+    pub line_vertices_removed: usize,
     /// Singlets removed.
     pub singlets_removed: usize,
     /// Collapse candidates refused by the consistency checks.

@@ -129,7 +129,7 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
     let st = quadlod::metrics::mesh_stats(&out.to_poly())?;
     let h = st.homeometry.all.as_ref();
     eprintln!(
-        "{}: {} -> {} quads in {:.2} s ({} diagonal and {} edge collapses, {} rotations, {} doublets removed{})",
+        "{}: {} -> {} quads in {:.2} s ({} diagonal and {} edge collapses, {} rotations, {} doublets removed{}{})",
         args.output.display(),
         report.quads_in,
         report.quads_out,
@@ -138,6 +138,11 @@ pub fn run(args: &Args, ctx: &Ctx) -> anyhow::Result<()> {
         report.edge_collapses,
         report.edge_rotations + report.vertex_rotations,
         report.doublets_removed,
+        if report.line_vertices_removed > 0 {
+            format!(", {} vertices taken off feature lines", report.line_vertices_removed)
+        } else {
+            String::new()
+        },
         if report.exhausted { "; no legal collapse left" } else { "" }
     );
     eprintln!(

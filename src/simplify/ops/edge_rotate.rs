@@ -42,6 +42,17 @@ pub(crate) fn rotated_edge(m: &WorkMesh, h: u32, spin: Spin) -> (u32, u32) {
 
 /// Checks the rotation of the edge of `h`.
 pub(crate) fn check_rotate_edge(m: &WorkMesh, h: u32, spin: Spin) -> Result<EdgeRotatePlan, Reject> {
+    check_rotate_edge_leaving(m, h, spin, INVALID)
+}
+
+/// [`check_rotate_edge`], except that the end `doublet` may be left with two edges (a doublet,
+/// for a caller that removes it next).
+pub(crate) fn check_rotate_edge_leaving(
+    m: &WorkMesh,
+    h: u32,
+    spin: Spin,
+    doublet: u32,
+) -> Result<EdgeRotatePlan, Reject> {
     if !m.face_alive(face_of(h)) {
         return Err(Reject::Dead);
     }
@@ -70,7 +81,7 @@ pub(crate) fn check_rotate_edge(m: &WorkMesh, h: u32, spin: Spin) -> Result<Edge
         return Err(Reject::WouldJoinCoincident);
     }
     for v in [a, b] {
-        let min = if m.is_border_vertex(v) { 2 } else { 3 };
+        let min = if m.is_border_vertex(v) || v == doublet { 2 } else { 3 };
         if m.valence(v) <= min {
             return Err(Reject::WouldLowerValence);
         }
