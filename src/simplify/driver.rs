@@ -17,6 +17,7 @@ use super::work::{face_of, step, WorkMesh};
 use super::{Options, Phase, Progress, Report, Target};
 use crate::mesh::{QuadMesh, INVALID};
 use crate::oplog::{OpSink, Record, Spin};
+use crate::surface::triangle::closest_on_segment;
 use glam::DVec3;
 
 /// Vertex mark: its position changed.
@@ -974,11 +975,11 @@ impl Simplifier {
     /// before within 1.5 points). Tried on a copy of the mesh, which replaces the mesh only
     /// if the final collapse is taken.
     fn try_line_vertex(&mut self, x: u32, n: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
-        if !matches!(self.cons[x as usize], Constraint::Curve(_)) || self.m.is_border_vertex(x) {
+        let Constraint::Curve(sx) = self.cons[x as usize] else { return Err(Reject::Constraint) };
+        if self.m.is_border_vertex(x) {
             return Err(Reject::Constraint);
         }
-        let line: Vec<u32> =
-            self.m.outgoing(x).map(|g| self.m.dest(g)).filter(|&u| self.is_feature_edge(x, u)).collect();
+        let line: Vec<u32> = self.line_ends(x).collect();
         if line.len() != 2 || !line.contains(&n) {
             return Err(Reject::Constraint);
         }
@@ -992,7 +993,7 @@ impl Simplifier {
         // vertex to `n`'s (a stand-in for the merged vertex: the middle of `p` and `n` on
         // the line).
         let beyond = |u: u32| {
-            let mut o = self.m.outgoing(u).map(|g| self.m.dest(g)).filter(|&y| y != x && self.is_feature_edge(u, y));
+            let mut o = self.line_ends(u).filter(|&y| y != x);
             match (o.next(), o.next()) {
                 (Some(y), None) => Some(y),
                 _ => None,
@@ -1000,27 +1001,16 @@ impl Simplifier {
         };
         let (Some(pb), Some(nb)) = (beyond(p), beyond(n)) else { return Err(Reject::Constraint) };
         let pos = |u: u32| self.m.pos[u as usize];
-        let Constraint::Curve(sx) = self.cons[x as usize] else { return Err(Reject::Constraint) };
         let (mid, _) = self.curves.project((pos(p) + pos(n)) * 0.5, sx);
-        let off = |y: DVec3, a: DVec3, b: DVec3| {
-            let d = b - a;
-            let t = if d.length_squared() > 0.0 { ((y - a).dot(d) / d.length_squared()).clamp(0.0, 1.0) } else { 0.0 };
-            y.distance(a + d * t)
-        };
-        let tol = LINE_DEVIATION_REL_MU * self.mu;
-        let dev = off(pos(p), pos(pb), mid).max(off(pos(n), mid, pos(nb))).max(off(pos(x), pos(pb), mid).min(off(
-            pos(x),
-            mid,
-            pos(nb),
-        )));
-        if dev.is_nan() || dev > tol {
+        let off = |y: DVec3, a: DVec3, b: DVec3| y.distance(closest_on_segment(y, a, b).0);
+        let (before_mid, after_mid) = ((pos(pb), mid), (mid, pos(nb)));
+        let off_x = off(pos(x), before_mid.0, before_mid.1).min(off(pos(x), after_mid.0, after_mid.1));
+        let dev = off(pos(p), before_mid.0, before_mid.1).max(off(pos(n), after_mid.0, after_mid.1)).max(off_x);
+        if dev.is_nan() || dev > LINE_DEVIATION_REL_MU * self.mu {
             return Err(Reject::Constraint);
         }
         // (every vertex of the faces around x: their candidates change)
-        let mut touched = Vec::new();
-        for g in self.m.outgoing(x) {
-            touched.extend((1..4).map(|k| self.m.origin(step(g, k))));
-        }
+        let touched: Vec<u32> = self.m.star_corners(x).collect();
         let mut w = self.m.clone();
         let mut records = Vec::new();
         let valence = self.m.valence(x);
@@ -1201,9 +1191,7 @@ impl Simplifier {
     /// rotation can leave one at any of them), and those that their removal creates.
     fn remove_doublets_near(&mut self, w: u32, sink: &mut dyn OpSink) {
         let mut stack = vec![w];
-        for h in self.m.outgoing(w) {
-            stack.extend((1..4).map(|i| self.m.origin(step(h, i))));
-        }
+        stack.extend(self.m.star_corners(w));
         while let Some(v) = stack.pop() {
             if !is_doublet(&self.m, v) || self.cons[v as usize] == Constraint::Pinned {
                 continue;

@@ -195,6 +195,12 @@ impl Simplifier {
         q.distance(mid) <= FEATURE_EDGE_REL * pa.distance(pb)
     }
 
+    /// The other ends of the edges at `v` that run along a feature line, over its outgoing
+    /// half-edges (see [`Self::is_feature_edge`]).
+    pub(crate) fn line_ends(&self, v: u32) -> impl Iterator<Item = u32> + '_ {
+        self.m.outgoing(v).map(|g| self.m.dest(g)).filter(move |&u| self.is_feature_edge(v, u))
+    }
+
     /// True if some edge at `v` runs along a feature line (other than the edge to `except`).
     pub(crate) fn has_feature_edge(&self, v: u32, except: u32) -> bool {
         if !self.curves.has_attractors() || matches!(self.cons[v as usize], Constraint::Free(_)) {

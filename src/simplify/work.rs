@@ -148,6 +148,12 @@ impl WorkMesh {
         self.outgoing(v).count() + usize::from(self.is_border_vertex(v))
     }
 
+    /// The other corners of the faces around `v`, face by face (a corner shared by two faces
+    /// comes twice).
+    pub fn star_corners(&self, v: u32) -> impl Iterator<Item = u32> + '_ {
+        self.outgoing(v).flat_map(move |h| (1..4).map(move |k| self.origin(step(h, k))))
+    }
+
     /// Edge neighbours of `v` (counter-clockwise), appended to `out`.
     pub fn neighbors_into(&self, v: u32, out: &mut Vec<u32>) {
         self.for_each_neighbor(v, |u| out.push(u));
