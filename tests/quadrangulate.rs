@@ -440,6 +440,17 @@ fn shared_meshes() {
                 assert!(t.homeometry_std.unwrap() <= 0.34, "{t:?}");
                 assert!(t.max_valence.unwrap() <= 12, "{t:?}");
             }
+            if ["amo.ply", "bunny.obj", "fertility.off", "moai.obj"].contains(&name.as_str())
+                && opt == Options::default()
+            {
+                // step 2's crawl used to leave quads facing away from the input (bunny 13, amo
+                // 12, fertility 7, moai 2): re-splits along a diagonal outside a non-convex
+                // pentagon, now taken only when every progressing move does so
+                let st = quadlod::metrics::stats(&q.mesh.to_poly(), Some(&tri.to_poly()), &Default::default(), None)
+                    .unwrap();
+                let flipped = st.reference_comparison.unwrap().flipped.unwrap();
+                assert_eq!(flipped.flipped_faces, 0, "{name}: {flipped:?}");
+            }
         }
         checked += 1;
     }

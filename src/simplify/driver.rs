@@ -895,7 +895,11 @@ impl Simplifier {
         let ends = ends.map(|(_, x)| (self.m.valence(x), x));
         let mut why = Reject::NotApplicable;
         for (val, x) in ends {
-            if self.cons[x as usize] == Constraint::Pinned || val > 3 {
+            if self.cons[x as usize] == Constraint::Pinned {
+                continue;
+            }
+            if val > 3 {
+                // (only once the ends of valence 2 and 3 are refused)
                 continue;
             }
             let g0 = self.m.vhe[x as usize]; // x's border half-edge (out)
@@ -956,7 +960,100 @@ impl Simplifier {
                 }
             }
         }
+        for (val, x) in ends {
+            if self.cons[x as usize] != Constraint::Pinned && val > 3 {
+                match self.try_border_vertex(x, sink) {
+                    Ok(()) => return Ok(()),
+                    Err(r) => why = r,
+                }
+            }
+        }
         Err(why)
+    }
+
+    /// Removes border vertex `x` of valence 4 or more, as [`Self::try_border_edge`] does one of
+    /// valence 3: its interior edges are rotated away one by one (either spin takes an edge
+    /// off `x`; the shorter new edge first), which leaves `x` at the corner of one quad, and
+    /// that quad is diagonal-collapsed, merging `x`'s two border neighbours. Without it, a
+    /// short border edge between a border corner (pinned) and a vertex with three faces is
+    /// never removed: bunny at 3,000 and 5,000 quads, the shortest element of the mesh was
+    /// such an edge (with the conversion of `crate::quadrangulate` that avoids folded quads).
+    /// [`Self::try_border_edge`] tries it only after the ends of valence 2 and 3 are refused
+    /// (woody at 1/7 of its quads: 75.5% regular without it, 66.6% with it tried first, 86.3%
+    /// tried last; mean of 5 targets). Tried on a copy of the mesh, which replaces the mesh
+    /// only if the collapse is taken.
+    fn try_border_vertex(&mut self, x: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
+        let (p, n) = self.m.border_neighbors(x);
+        let touched: Vec<u32> = self.m.star_corners(x).collect();
+        let mut w = self.m.clone();
+        let records = self.rotate_off(&mut w, x, p, n)?;
+        let g0 = w.vhe[x as usize];
+        let (f, j) = (face_of(g0), g0 & 3);
+        let rotations = records.len();
+        self.collapse_on_copy(w, f, (j + 1) % 2, records, &touched, sink)?;
+        self.report.edge_rotations += rotations;
+        Ok(())
+    }
+
+    /// Rotates every edge at `x` except those to `p` and `n` off `x`, in `w` (either spin
+    /// takes an edge off `x`; the shorter new edge first), leaving `x` with the two edges to
+    /// `p` and `n`; returns the rotations' records. Refused where an edge is a feature line
+    /// or its far end a pinned vertex the rotation would leave a doublet.
+    fn rotate_off(&self, w: &mut WorkMesh, x: u32, p: u32, n: u32) -> Result<Vec<Record>, Reject> {
+        let mut records = Vec::new();
+        for _ in 2..w.valence(x) {
+            let Some(g) = w.outgoing(x).find(|&g| w.dest(g) != p && w.dest(g) != n) else { break };
+            let u = w.dest(g);
+            if self.is_feature_edge(x, u) || self.pinned_at_three(u) {
+                return Err(Reject::Constraint);
+            }
+            let len = |spin: Spin| {
+                let (a, b) = super::ops::edge_rotate::rotated_edge(w, g, spin);
+                w.pos[a as usize].distance(w.pos[b as usize])
+            };
+            let spins = if len(Spin::Cw) < len(Spin::Ccw) { [Spin::Cw, Spin::Ccw] } else { [Spin::Ccw, Spin::Cw] };
+            let plan = spins
+                .iter()
+                .find_map(|&spin| check_rotate_edge_leaving(w, g, spin, x).ok())
+                .ok_or(Reject::NotApplicable)?;
+            records.push(Record::Rewrite(rotate_edge(w, &plan)));
+        }
+        if w.valence(x) != 2 {
+            return Err(Reject::NotApplicable);
+        }
+        Ok(records)
+    }
+
+    /// Diagonal-collapses diagonal `k` of face `f` of `w`, a copy of the mesh that `records`
+    /// have changed: if the collapse is taken, `w` becomes the mesh, `records` and the
+    /// collapse go to `sink` and the stars of `touched` are refreshed; if not, the mesh is
+    /// left as it was.
+    fn collapse_on_copy(
+        &mut self,
+        w: WorkMesh,
+        f: u32,
+        k: u32,
+        records: Vec<Record>,
+        touched: &[u32],
+        sink: &mut dyn OpSink,
+    ) -> Result<(), Reject> {
+        let before = std::mem::replace(&mut self.m, w);
+        let mut staged = crate::oplog::OpLog::default();
+        match self.try_diagonal(f, k, &mut staged) {
+            Ok(()) => {
+                for r in records.iter().chain(&staged.records) {
+                    sink.record(r);
+                }
+                for &u in touched {
+                    self.touch_star(u);
+                }
+                Ok(())
+            }
+            Err(r) => {
+                self.m = before;
+                Err(r)
+            }
+        }
     }
 
     /// Removes vertex `x` from the feature line it is on, for the short line edge from `x` to
@@ -1012,57 +1109,16 @@ impl Simplifier {
         // (every vertex of the faces around x: their candidates change)
         let touched: Vec<u32> = self.m.star_corners(x).collect();
         let mut w = self.m.clone();
-        let mut records = Vec::new();
-        let valence = self.m.valence(x);
-        for _ in 2..valence {
-            let Some(g) = w.outgoing(x).find(|&g| w.dest(g) != p && w.dest(g) != n) else { break };
-            let u = w.dest(g);
-            // (another line through x, or a corner the rotation would leave a doublet)
-            if self.is_feature_edge(x, u) || self.pinned_at_three(u) {
-                return Err(Reject::Constraint);
-            }
-            let len = |spin: Spin| {
-                let (a, b) = super::ops::edge_rotate::rotated_edge(&w, g, spin);
-                w.pos[a as usize].distance(w.pos[b as usize])
-            };
-            let spins = if len(Spin::Cw) < len(Spin::Ccw) { [Spin::Cw, Spin::Ccw] } else { [Spin::Ccw, Spin::Cw] };
-            let plan = spins
-                .iter()
-                .find_map(|&spin| check_rotate_edge_leaving(&w, g, spin, x).ok())
-                .ok_or(Reject::NotApplicable)?;
-            records.push(Record::Rewrite(rotate_edge(&mut w, &plan)));
-        }
-        if w.valence(x) != 2 {
-            return Err(Reject::NotApplicable);
-        }
+        let mut records = self.rotate_off(&mut w, x, p, n)?;
         let plan = check_remove_doublet(&w, x)?;
-        let doublet = remove_doublet(&mut w, &plan);
+        records.push(Record::Collapse(remove_doublet(&mut w, &plan)));
         let f = face_of(plan.keep_he);
         let q = w.quad(f);
         let k =
             (0..2).find(|&k| [q[k], q[k + 2]] == [p, n] || [q[k], q[k + 2]] == [n, p]).ok_or(Reject::NotApplicable)?;
-        let before = std::mem::replace(&mut self.m, w);
-        let mut staged = crate::oplog::OpLog::default();
-        match self.try_diagonal(f, k as u32, &mut staged) {
-            Ok(()) => {
-                self.report.line_vertices_removed += 1;
-                for r in &records {
-                    sink.record(r);
-                }
-                sink.record(&Record::Collapse(doublet));
-                for r in &staged.records {
-                    sink.record(r);
-                }
-                for u in touched {
-                    self.touch_star(u);
-                }
-                Ok(())
-            }
-            Err(r) => {
-                self.m = before;
-                Err(r)
-            }
-        }
+        self.collapse_on_copy(w, f, k as u32, records, &touched, sink)?;
+        self.report.line_vertices_removed += 1;
+        Ok(())
     }
 
     fn try_edge(&mut self, h: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
@@ -1217,6 +1273,7 @@ mod tests {
     use super::super::ops::testutil::cube_n;
     use super::super::work::step;
     use super::super::*;
+    use super::{check_rotate_edge, rotate_edge, Constraint, Spin, WorkMesh, INVALID};
     use crate::oplog::{FaceState, OpLog};
 
     fn check_run(m0: &QuadMesh, target: Target) -> (Simplifier, OpLog) {
@@ -1270,6 +1327,84 @@ mod tests {
         t.m.pos[other as usize] = at;
         assert!(t.lands_on_a_neighbour(corner, far, at));
         assert!(!t.lands_on_a_neighbour(corner, far, at + glam::DVec3::X * 1e-9));
+    }
+
+    /// The replay state of a working mesh, in its own ids.
+    fn state(m: &WorkMesh) -> FaceState {
+        FaceState {
+            faces: (0..m.face_slots() as u32).map(|f| m.quad(f)).collect(),
+            face_alive: (0..m.face_slots() as u32).map(|f| m.face_alive(f)).collect(),
+            positions: m.pos.clone(),
+            vertex_alive: (0..m.vertex_slots() as u32).map(|v| m.vertex_alive(v)).collect(),
+        }
+    }
+
+    #[test]
+    fn a_border_vertex_with_three_faces_next_to_a_corner_is_removed() {
+        // a 4 x 4 grid whose edge (1,1)-(2,1) is rotated onto (1,0)-(2,2): the border vertex
+        // x = (1,0) has three faces, and its border edge to the (pinned) corner (0,0) could
+        // only go through x, which needed valence 3 before try_border_vertex
+        let g = doc_grid(4);
+        let mut s = Simplifier::new(&g, None, Options::default()).unwrap();
+        let at = |s: &Simplifier, x: f64, y: f64| {
+            (0..s.m.vertex_slots() as u32).find(|&v| s.m.pos[v as usize] == glam::DVec3::new(x, y, 0.0)).unwrap()
+        };
+        let (c, x, a, b, far) =
+            (at(&s, 0.0, 0.0), at(&s, 1.0, 0.0), at(&s, 1.0, 1.0), at(&s, 2.0, 1.0), at(&s, 2.0, 2.0));
+        let h = (0..4 * s.m.face_slots() as u32).find(|&h| s.m.origin(h) == a && s.m.dest(h) == b).unwrap();
+        let spin = [Spin::Cw, Spin::Ccw]
+            .into_iter()
+            .find(|&sp| {
+                let (p, q) = super::super::ops::edge_rotate::rotated_edge(&s.m, h, sp);
+                [p, q] == [x, far] || [p, q] == [far, x]
+            })
+            .unwrap();
+        let plan = check_rotate_edge(&s.m, h, spin).unwrap();
+        rotate_edge(&mut s.m, &plan);
+        assert_eq!(s.m.valence(x), 4);
+        assert_eq!(s.cons[c as usize], Constraint::Pinned);
+        let before = s.m.clone();
+        let border = (0..4 * s.m.face_slots() as u32)
+            .find(|&h| {
+                s.m.twin(h) == INVALID
+                    && [s.m.origin(h), s.m.dest(h)].contains(&c)
+                    && [s.m.origin(h), s.m.dest(h)].contains(&x)
+            })
+            .unwrap();
+        let mut log = OpLog::default();
+        s.try_border_edge(border, &mut log).unwrap();
+        assert!(!s.m.vertex_alive(x));
+        assert_eq!(s.m.quad_count(), 15);
+        assert_eq!(s.m.pos[c as usize], glam::DVec3::ZERO);
+        s.m.check_with(|v| s.cons[v as usize] == Constraint::Pinned).unwrap();
+        // the records take the mesh there and back exactly
+        let mut st = state(&before);
+        log.replay_forward(&mut st).unwrap();
+        let live = |st: &FaceState| -> Vec<[u32; 4]> {
+            (0..st.faces.len()).filter(|&f| st.face_alive[f]).map(|f| st.faces[f]).collect()
+        };
+        assert_eq!(live(&st), live(&state(&s.m)));
+        log.replay_backward(&mut st).unwrap();
+        assert_eq!(st, state(&before));
+    }
+
+    #[test]
+    fn a_border_vertex_does_not_slide_onto_a_corner() {
+        // (1,0) is next to the grid's corner (0,0); (2,0) is not
+        let g = doc_grid(4);
+        let mut s = Simplifier::new(&g, None, Options::default()).unwrap();
+        s.mu = 1.0;
+        let v = |s: &Simplifier, x: f64| {
+            (0..s.m.vertex_slots() as u32).find(|&v| s.m.pos[v as usize] == glam::DVec3::new(x, 0.0, 0.0)).unwrap()
+        };
+        let (x, y) = (v(&s, 1.0), v(&s, 2.0));
+        let at = |x: f64| glam::DVec3::new(x, 0.0, 0.0);
+        let min = 0.6;
+        assert!(!s.squeezes_a_corner_edge(x, at(1.0), at(0.7), min));
+        assert!(s.squeezes_a_corner_edge(x, at(1.0), at(0.5), min));
+        assert!(s.squeezes_a_corner_edge(x, at(0.5), at(0.45), min));
+        assert!(!s.squeezes_a_corner_edge(x, at(0.5), at(0.55), min));
+        assert!(!s.squeezes_a_corner_edge(y, at(2.0), at(1.1), min));
     }
 
     #[test]

@@ -19,6 +19,18 @@ use glam::DVec3;
 /// (see [`Simplifier::squeezes_an_edge`]).
 const MIN_EDGE_REL_MU: f64 = 0.05;
 
+/// A border vertex does not slide toward a border neighbour that is a corner (pinned) once
+/// it is nearer than this fraction of `mu`. Shortest-first collapsing leaves no element much
+/// under 0.75 mu, but smoothing slid border vertices toward the pinned corners of the
+/// bunny's holes: there the shortest element of the mesh was a border edge to a corner,
+/// 0.674 mu before the final smoothing and 0.642 after, at 5,000 quads (0.714 with this
+/// rule). Mean homeometry min of 5 targets around 11K / 5K / 3K quads: 0.682 / 0.686 /
+/// 0.708 without it, 0.717 / 0.715 / 0.705 with it. Held to every border neighbour (or
+/// every edge and diagonal) instead of corners only, it made the over-relaxed smoothing of
+/// an open wavy grid lose homeometry (std 0.090 -> 0.101; see
+/// `over_relaxed_smoothing_needs_fewer_updates_for_the_same_quality`).
+const BORDER_MIN_GAP_REL_MU: f64 = 0.6;
+
 /// An over-relaxed step longer than this fraction of the distance to the nearest neighbour
 /// (edge or diagonal) is cut back to the plain step: overshooting there squeezes edges
 /// (knight at 71 quads: an edge of 0.02 mu to a doublet corner with relaxation 1.7).
@@ -285,6 +297,17 @@ impl Simplifier {
         })
     }
 
+    /// True if moving border vertex `v` from `old` to `q` brings a border neighbour that is a
+    /// corner (pinned) nearer than both `min` and it was before.
+    pub(crate) fn squeezes_a_corner_edge(&self, v: u32, old: DVec3, q: DVec3, min: f64) -> bool {
+        let (p, n) = self.m.border_neighbors(v);
+        [p, n].iter().any(|&c| {
+            let at = self.m.pos[c as usize];
+            let d = at.distance(q);
+            self.cons[c as usize] == Constraint::Pinned && d < min && d < at.distance(old)
+        })
+    }
+
     /// One smoothing update of `v`; returns how far it moved.
     pub(crate) fn smooth_vertex(&mut self, v: u32) -> f64 {
         if self.cons[v as usize] == Constraint::Pinned {
@@ -341,7 +364,10 @@ impl Simplifier {
         }
         if on_curve {
             let min = if over { OVER_MIN_GAP_REL_MU } else { MIN_EDGE_REL_MU } * self.mu;
-            return self.squeezes_within(v, old, q, min) || self.m.would_fold(v, q);
+            return self.squeezes_within(v, old, q, min)
+                || self.m.would_fold(v, q)
+                || (self.m.is_border_vertex(v)
+                    && self.squeezes_a_corner_edge(v, old, q, BORDER_MIN_GAP_REL_MU * self.mu));
         }
         // (no neighbour can come nearer than `near - |q - old|`)
         let gap = OVER_MIN_GAP_REL_MU * self.mu;

@@ -61,8 +61,14 @@ pub fn vectors() -> Vec<Vector> {
         },
         Vector {
             name: "cyl14",
-            what: "open cylinder, 14 around x 3 along (two borders; dangling splits that move no face: BorderCount with sel 0 and FaceBorder with sel equal to the valence), 12-bit grid, chunks of 8 records",
+            what: "open cylinder, 14 around x 3 along (two borders; a dangling split that moves no face: BorderCount with sel 0), 12-bit grid, chunks of 8 records",
             mesh: common::cylinder(14, 3),
+            opts: opts(8, 12),
+        },
+        Vector {
+            name: "cyl11",
+            what: "open cylinder, 11 around x 3 along (two borders; a dangling split that moves no face: FaceBorder with sel equal to the valence), 12-bit grid, chunks of 8 records",
+            mesh: common::cylinder(11, 3),
             opts: opts(8, 12),
         },
         Vector {
@@ -75,7 +81,7 @@ pub fn vectors() -> Vec<Vector> {
 }
 
 /// The vectors also committed in format version 1 (`v1/NAME.qlod`, written before
-/// version 2; `cyl14` came after).
+/// version 2; `cyl14` and `cyl11` came after).
 pub const V1: [&str; 4] = ["grid4", "sphere3", "hole12", "grid17"];
 
 /// Bakes a vector.
