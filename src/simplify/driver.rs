@@ -985,43 +985,48 @@ impl Simplifier {
     fn try_border_vertex(&mut self, x: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
         let (p, n) = self.m.border_neighbors(x);
         let touched: Vec<u32> = self.m.star_corners(x).collect();
-        let mut w = self.m.clone();
-        let records = self.rotate_off(&mut w, x, p, n)?;
-        let g0 = w.vhe[x as usize];
+        let refused = self.refused_far_ends(x);
+        // (the rotations rewrite only faces of x, and a refused collapse changes nothing:
+        // a snapshot of x's faces undoes a refusal exactly, in time linear in the star)
+        let faces: Vec<u32> = self.m.outgoing(x).map(face_of).collect();
+        let snap = self.m.snapshot(&faces);
+        let records = match rotate_off(&mut self.m, x, p, n, &refused) {
+            Ok(r) => r,
+            Err(e) => {
+                snap.restore(&mut self.m);
+                return Err(e);
+            }
+        };
+        let g0 = self.m.vhe[x as usize];
         let (f, j) = (face_of(g0), g0 & 3);
-        let rotations = records.len();
-        self.collapse_on_copy(w, f, (j + 1) % 2, records, &touched, sink)?;
-        self.report.edge_rotations += rotations;
-        Ok(())
+        let mut staged = crate::oplog::OpLog::default();
+        match self.try_diagonal(f, (j + 1) % 2, &mut staged) {
+            Ok(()) => {
+                self.report.edge_rotations += records.len();
+                for r in records.iter().chain(&staged.records) {
+                    sink.record(r);
+                }
+                for &u in &touched {
+                    self.touch_star(u);
+                }
+                Ok(())
+            }
+            Err(r) => {
+                snap.restore(&mut self.m);
+                Err(r)
+            }
+        }
     }
 
-    /// Rotates every edge at `x` except those to `p` and `n` off `x`, in `w` (either spin
-    /// takes an edge off `x`; the shorter new edge first), leaving `x` with the two edges to
-    /// `p` and `n`; returns the rotations' records. Refused where an edge is a feature line
-    /// or its far end a pinned vertex the rotation would leave a doublet.
-    fn rotate_off(&self, w: &mut WorkMesh, x: u32, p: u32, n: u32) -> Result<Vec<Record>, Reject> {
-        let mut records = Vec::new();
-        for _ in 2..w.valence(x) {
-            let Some(g) = w.outgoing(x).find(|&g| w.dest(g) != p && w.dest(g) != n) else { break };
-            let u = w.dest(g);
-            if self.is_feature_edge(x, u) || self.pinned_at_three(u) {
-                return Err(Reject::Constraint);
-            }
-            let len = |spin: Spin| {
-                let (a, b) = super::ops::edge_rotate::rotated_edge(w, g, spin);
-                w.pos[a as usize].distance(w.pos[b as usize])
-            };
-            let spins = if len(Spin::Cw) < len(Spin::Ccw) { [Spin::Cw, Spin::Ccw] } else { [Spin::Ccw, Spin::Cw] };
-            let plan = spins
-                .iter()
-                .find_map(|&spin| check_rotate_edge_leaving(w, g, spin, x).ok())
-                .ok_or(Reject::NotApplicable)?;
-            records.push(Record::Rewrite(rotate_edge(w, &plan)));
-        }
-        if w.valence(x) != 2 {
-            return Err(Reject::NotApplicable);
-        }
-        Ok(records)
+    /// The neighbours `u` of `x` whose edge to `x` [`rotate_off`] must not rotate: a feature
+    /// line, or a pinned vertex with three faces that the rotation would leave a doublet.
+    /// (Rotations only take edges off `x`, so its later neighbours are among these.)
+    fn refused_far_ends(&self, x: u32) -> Vec<u32> {
+        self.m
+            .outgoing(x)
+            .map(|g| self.m.dest(g))
+            .filter(|&u| self.is_feature_edge(x, u) || self.pinned_at_three(u))
+            .collect()
     }
 
     /// Diagonal-collapses diagonal `k` of face `f` of `w`, a copy of the mesh that `records`
@@ -1108,8 +1113,9 @@ impl Simplifier {
         }
         // (every vertex of the faces around x: their candidates change)
         let touched: Vec<u32> = self.m.star_corners(x).collect();
+        let refused = self.refused_far_ends(x);
         let mut w = self.m.clone();
-        let mut records = self.rotate_off(&mut w, x, p, n)?;
+        let mut records = rotate_off(&mut w, x, p, n, &refused)?;
         let plan = check_remove_doublet(&w, x)?;
         records.push(Record::Collapse(remove_doublet(&mut w, &plan)));
         let f = face_of(plan.keep_he);
@@ -1266,6 +1272,34 @@ impl Simplifier {
             }
         }
     }
+}
+
+/// Rotates every edge at `x` except those to `p` and `n` off `x`, in `w` (either spin takes
+/// an edge off `x`; the shorter new edge first), leaving `x` with the two edges to `p` and
+/// `n`; returns the rotations' records. Refused where the edge's far end is in `refused`
+/// (see [`Simplifier::refused_far_ends`]) or no spin is valid.
+fn rotate_off(w: &mut WorkMesh, x: u32, p: u32, n: u32, refused: &[u32]) -> Result<Vec<Record>, Reject> {
+    let mut records = Vec::new();
+    for _ in 2..w.valence(x) {
+        let Some(g) = w.outgoing(x).find(|&g| w.dest(g) != p && w.dest(g) != n) else { break };
+        if refused.contains(&w.dest(g)) {
+            return Err(Reject::Constraint);
+        }
+        let len = |spin: Spin| {
+            let (a, b) = super::ops::edge_rotate::rotated_edge(w, g, spin);
+            w.pos[a as usize].distance(w.pos[b as usize])
+        };
+        let spins = if len(Spin::Cw) < len(Spin::Ccw) { [Spin::Cw, Spin::Ccw] } else { [Spin::Ccw, Spin::Cw] };
+        let plan = spins
+            .iter()
+            .find_map(|&spin| check_rotate_edge_leaving(w, g, spin, x).ok())
+            .ok_or(Reject::NotApplicable)?;
+        records.push(Record::Rewrite(rotate_edge(w, &plan)));
+    }
+    if w.valence(x) != 2 {
+        return Err(Reject::NotApplicable);
+    }
+    Ok(records)
 }
 
 #[cfg(test)]
