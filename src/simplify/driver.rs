@@ -980,8 +980,8 @@ impl Simplifier {
     /// such an edge (with the conversion of `crate::quadrangulate` that avoids folded quads).
     /// [`Self::try_border_edge`] tries it only after the ends of valence 2 and 3 are refused
     /// (woody at 1/7 of its quads: 75.5% regular without it, 66.6% with it tried first, 86.3%
-    /// tried last; mean of 5 targets). Tried on a copy of the mesh, which replaces the mesh
-    /// only if the collapse is taken.
+    /// tried last; mean of 5 targets). A refused attempt is undone from a snapshot of `x`'s
+    /// faces (linear in the star, not in the mesh).
     fn try_border_vertex(&mut self, x: u32, sink: &mut dyn OpSink) -> Result<(), Reject> {
         let (p, n) = self.m.border_neighbors(x);
         let touched: Vec<u32> = self.m.star_corners(x).collect();
