@@ -12,6 +12,13 @@ pub use halfedge::INVALID;
 pub use ngon::{bbox, NGonMesh, Outgoing, QuadMesh, TriMesh};
 pub use poly::PolyMesh;
 
+/// Newell normal of the polygon `pts`: twice its vector area (a fan of cross products from
+/// the first corner), zero for fewer than three corners.
+pub(crate) fn newell(pts: &[glam::DVec3]) -> glam::DVec3 {
+    let p0 = pts[0];
+    (1..pts.len().saturating_sub(1)).map(|i| (pts[i] - p0).cross(pts[i + 1] - p0)).sum()
+}
+
 /// Test fixture: an `n` x `m` grid of unit cells in the z = 0 plane, as positions and quads
 /// (row by row, counter-clockwise seen from +z).
 #[cfg(test)]

@@ -65,7 +65,7 @@
 
 use super::mixed::{Mixed, Pentagon};
 use super::score::squareness;
-use crate::mesh::INVALID;
+use crate::mesh::{newell, INVALID};
 use glam::DVec3;
 
 /// Statistics of step 2.
@@ -357,11 +357,6 @@ fn candidates(mx: &Mixed, lab: &Labels, ht: u32) -> Vec<Move> {
         }
     }
     out
-}
-
-/// Newell normal (twice the vector area) of the polygon `p`.
-fn newell<const K: usize>(p: &[DVec3; K]) -> DVec3 {
-    (1..K - 1).map(|i| (p[i] - p[0]).cross(p[i + 1] - p[0])).sum()
 }
 
 /// Whether a move's new quad or new triangle faces away from the disk they split: its

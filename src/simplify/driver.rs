@@ -895,11 +895,8 @@ impl Simplifier {
         let ends = ends.map(|(_, x)| (self.m.valence(x), x));
         let mut why = Reject::NotApplicable;
         for (val, x) in ends {
-            if self.cons[x as usize] == Constraint::Pinned {
-                continue;
-            }
-            if val > 3 {
-                // (only once the ends of valence 2 and 3 are refused)
+            // (ends of valence 4 or more only once those of valence 2 and 3 are refused)
+            if self.cons[x as usize] == Constraint::Pinned || val > 3 {
                 continue;
             }
             let g0 = self.m.vhe[x as usize]; // x's border half-edge (out)
@@ -1003,12 +1000,7 @@ impl Simplifier {
         match self.try_diagonal(f, (j + 1) % 2, &mut staged) {
             Ok(()) => {
                 self.report.edge_rotations += records.len();
-                for r in records.iter().chain(&staged.records) {
-                    sink.record(r);
-                }
-                for &u in &touched {
-                    self.touch_star(u);
-                }
+                self.commit_staged(&records, &staged, &touched, sink);
                 Ok(())
             }
             Err(r) => {
@@ -1029,6 +1021,23 @@ impl Simplifier {
             .collect()
     }
 
+    /// Sends the records of a multi-step operation that was taken to `sink` (`records`, then
+    /// the collapse's `staged` ones) and refreshes the stars of `touched`.
+    fn commit_staged(
+        &mut self,
+        records: &[Record],
+        staged: &crate::oplog::OpLog,
+        touched: &[u32],
+        sink: &mut dyn OpSink,
+    ) {
+        for r in records.iter().chain(&staged.records) {
+            sink.record(r);
+        }
+        for &u in touched {
+            self.touch_star(u);
+        }
+    }
+
     /// Diagonal-collapses diagonal `k` of face `f` of `w`, a copy of the mesh that `records`
     /// have changed: if the collapse is taken, `w` becomes the mesh, `records` and the
     /// collapse go to `sink` and the stars of `touched` are refreshed; if not, the mesh is
@@ -1046,12 +1055,7 @@ impl Simplifier {
         let mut staged = crate::oplog::OpLog::default();
         match self.try_diagonal(f, k, &mut staged) {
             Ok(()) => {
-                for r in records.iter().chain(&staged.records) {
-                    sink.record(r);
-                }
-                for &u in touched {
-                    self.touch_star(u);
-                }
+                self.commit_staged(&records, &staged, touched, sink);
                 Ok(())
             }
             Err(r) => {

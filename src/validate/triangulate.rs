@@ -4,17 +4,13 @@
 use super::clean::Faces;
 use super::report::RepairReport;
 use crate::mesh::diagonals::Diagonals;
+use crate::mesh::newell;
 use glam::{DVec2, DVec3};
 
 /// Polygons with more corners than this are fanned instead of ear-clipped (the clipper is
 /// O(k^2)-O(k^3) in the corner count k; real files have small polygons, and a fan is still a
 /// valid, manifold triangulation).
 pub const EAR_CLIP_MAX_CORNERS: usize = 256;
-
-fn newell(pts: &[DVec3]) -> DVec3 {
-    let p0 = pts[0];
-    (1..pts.len().saturating_sub(1)).map(|i| (pts[i] - p0).cross(pts[i + 1] - p0)).sum()
-}
 
 /// Splits every non-triangle face into triangles that keep its orientation.
 ///
